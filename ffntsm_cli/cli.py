@@ -1,0 +1,129 @@
+"""The ``ffntsm`` command: thin typer commands that parse options, call the library and render
+the result with rich. Errors go to stderr as one-screen messages with exit code 1."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ffntsm_cli.errors import FfntsmError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Experiment runner for fast fixed-time nonsingular terminal "
+                       "sliding-mode control (FFNTSM).")
+out = Console()
+err = Console(stderr=True)
+
+ConfigArg = Annotated[Path, typer.Argument(help="Experiment file (YAML).")]
+SetOpt = Annotated[list[str] | None, typer.Option(
+    "--set", help="Override a field: PATH=VALUE, e.g. controllers.0.alpha1=2.5 (repeatable).")]
+
+
+def _fail(exc: FfntsmError) -> None:
+    for i, line in enumerate(exc.lines):
+        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
+                  soft_wrap=True)
+    raise typer.Exit(1)
+
+
+def _num(v) -> str:
+    if isinstance(v, float):
+        return "—" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+@app.command()
+def run(config: ConfigArg,
+        out_dir: Annotated[Path | None, typer.Option("--out", help="Run directory.")] = None,
+        set_: SetOpt = None,
+        force: Annotated[bool, typer.Option("--force", help="Replace an existing run.")] = False,
+        ) -> None:
+    """Run an experiment and write metrics, time series, figures and tables."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from ffntsm_cli.runner import run_experiment
+
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TimeRemainingColumn(),
+                      console=err, transient=True, disable=not err.is_terminal) as bar:
+            tasks = {}
+
+            def progress(label, frac):
+                if label not in tasks:
+                    tasks[label] = bar.add_task(label, total=1.0)
+                bar.update(tasks[label], completed=frac)
+
+            result = run_experiment(config, set_ or [], out_dir, force, progress)
+    except FfntsmError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        err.print("interrupted: no run directory was written", highlight=False)
+        raise typer.Exit(130) from None
+    table = Table(title=f"{result.experiment.name}: metrics ({result.run_dir}/metrics.csv)")
+    cols = ["label", "controller", "status", "convergence_time", "t_max", "tv",
+            "effort_l2_samples", "effort_l2_integral", "max_abs_u", "steady_rms_e1"]
+    for c in cols:
+        table.add_column(c, justify="left" if c in cols[:3] else "right")
+    for row in result.rows:
+        table.add_row(*[_num(row.get(c)) for c in cols])
+    out.print(table)
+    for exc in result.failures.values():
+        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+    if not result.ok:
+        raise typer.Exit(1)
+
+
+@app.command()
+def validate(config: ConfigArg, set_: SetOpt = None) -> None:
+    """Check an experiment file without running it."""
+    from ffntsm_cli.config import load_experiment
+
+    try:
+        exp, _ = load_experiment(config, set_ or [])
+    except FfntsmError as exc:
+        _fail(exc)
+    out.print(f"{config}: valid ({len(exp.controllers)} controller(s), plant {exp.plant.type})",
+              highlight=False)
+
+
+@app.command("list")
+def list_plugins() -> None:
+    """List the installed plants and controllers with their parameters and defaults."""
+    from ffntsm_cli import registry
+
+    try:
+        groups = [(registry.PLANTS, "plant"), (registry.CONTROLLERS, "controller")]
+        for group, kind in groups:
+            table = Table(title=f"{kind}s ({group})")
+            table.add_column("type")
+            table.add_column("class")
+            table.add_column("parameters (defaults)")
+            for name, cls in registry.plugins(group).items():
+                fields = []
+                for fname, f in cls.Params.model_fields.items():
+                    if fname in ("label", "source", "note"):
+                        continue
+                    key = f.alias or fname
+                    default = f.get_default(call_default_factory=True)
+                    shown = _num(default) if isinstance(default, float) else default
+                    fields.append(f"{key}={shown}")
+                table.add_row(name, f"{cls.__module__}:{cls.__name__}", ", ".join(fields))
+            out.print(table)
+    except FfntsmError as exc:
+        _fail(exc)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except FfntsmError as exc:  # pragma: no cover - commands handle their own
+        for line in exc.lines:
+            print(line, file=sys.stderr)
+        sys.exit(1)

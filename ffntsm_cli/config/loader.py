@@ -1,0 +1,311 @@
+"""Load an experiment from YAML, apply ``--set`` overrides, and report errors with positions.
+
+Positions come from PyYAML's composed node tree: every mapping key and value, and every
+sequence item, keeps its start mark, so an error at ``controllers[2].m2`` can name the line and
+column where that value was written. Overrides from the command line are reported as such.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from ffntsm_cli.config.models import FieldErrors, experiment_model
+from ffntsm_cli.errors import ConfigError
+
+Path_ = tuple  # a field path: keys and list indices
+
+
+class _Loader(yaml.SafeLoader):
+    """Safe loader that refuses duplicate keys (a common silent typo)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                "while constructing a mapping", node.start_mark,
+                f"found duplicate key {key!r}", key_node.start_mark)
+        seen[key] = True
+    return loader.construct_mapping(node, deep=deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _positions(node, path=(), out=None) -> dict:
+    """Map every field path to the ``(line, column)`` (1-based) of its value node."""
+    out = {} if out is None else out
+    out.setdefault(path, (node.start_mark.line + 1, node.start_mark.column + 1))
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            key = k.value
+            out[path + (key,)] = (v.start_mark.line + 1, v.start_mark.column + 1)
+            out[("key",) + path + (key,)] = (k.start_mark.line + 1, k.start_mark.column + 1)
+            _positions(v, path + (key,), out)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            _positions(v, path + (i,), out)
+    return out
+
+
+def format_path(path: Path_) -> str:
+    """``('controllers', 2, 'm2')`` -> ``controllers[2].m2``."""
+    text = ""
+    for p in path:
+        text += f"[{p}]" if isinstance(p, int) else (f".{p}" if text else str(p))
+    return text or "(document)"
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+class Source:
+    """Where an experiment's data came from: a file's text and the ``--set`` overrides."""
+
+    def __init__(self, name: str, positions: dict, overrides: dict[Path_, str]):
+        self.name = name
+        self.positions = positions
+        self.overrides = overrides
+
+    def where(self, path: Path_) -> str:
+        """``file:line:col`` of ``path`` (or of its nearest ancestor), or the command line."""
+        for n in range(len(path), -1, -1):
+            if path[:n] in self.overrides:
+                return f"command line --set {self.overrides[path[:n]]}"
+            if path[:n] in self.positions:
+                line, col = self.positions[path[:n]]
+                return f"{self.name}:{line}:{col}"
+        return self.name
+
+
+def _resolve_loc(data: Any, loc: tuple) -> tuple[Path_, Any, bool]:
+    """Turn a pydantic ``loc`` into a path through ``data`` (dropping union member tags).
+
+    Returns the path, the value found there and whether the value exists.
+    """
+    path: list = []
+    cur = data
+    found = True
+    for i, part in enumerate(loc):
+        if isinstance(cur, dict) and part in cur:
+            path.append(part)
+            cur = cur[part]
+        elif isinstance(cur, list) and isinstance(part, int) and 0 <= part < len(cur):
+            path.append(part)
+            cur = cur[part]
+        elif isinstance(cur, dict) and cur.get("type") == part:
+            continue  # discriminated-union tag
+        elif i == len(loc) - 1 and isinstance(part, str) and isinstance(cur, dict):
+            path.append(part)
+            found = False
+        else:
+            continue  # a union member name such as 'float' or 'function-after[...]'
+    return tuple(path), cur, found
+
+
+def _message(err: dict) -> str:
+    kind = err["type"]
+    msg = err["msg"]
+    if kind == "value_error" and msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "extra_forbidden":
+        return "unknown field (not allowed here)"
+    if kind == "union_tag_invalid":
+        return msg
+    return msg
+
+
+def _describe(errors: list[dict], data: Any, source: Source) -> list[str]:
+    from ffntsm_cli import registry
+
+    lines = []
+    for err in errors:
+        ctx_error = (err.get("ctx") or {}).get("error")
+        if isinstance(ctx_error, FieldErrors):
+            for sub, msg in ctx_error.items:
+                path = tuple(err["loc"]) + tuple(sub)
+                _, value, found = _resolve_loc(data, path)
+                lines.append(_line(source, path, value if found else None, found, msg))
+            continue
+        path, value, found = _resolve_loc(data, tuple(err["loc"]))
+        msg = _message(err)
+        if err["type"] == "union_tag_invalid" and path:
+            group = registry.PLANTS if path[0] == "plant" else registry.CONTROLLERS
+            tag = (err.get("ctx") or {}).get("tag")
+            known = ", ".join(registry.plugins(group))
+            msg = f"unknown type {tag!r}{registry.suggestion(tag, group)} (known: {known})"
+            path = path + ("type",)
+            value, found = tag, True
+        elif err["type"] == "literal_error" and path and path[-1] == "type":
+            group = registry.PLANTS if path[0] == "plant" else registry.CONTROLLERS
+            known = ", ".join(registry.plugins(group))
+            msg = f"unknown type {value!r}{registry.suggestion(value, group)} (known: {known})"
+        elif err["type"] == "extra_forbidden":
+            lines.append(_line(source, ("key",) + path, None, False, msg, shown=path))
+            continue
+        lines.append(_line(source, path, value, found and err["type"] != "missing", msg))
+    return lines
+
+
+def _line(source: Source, path, value, show_value: bool, msg: str, shown=None) -> str:
+    shown = path if shown is None else shown
+    where = source.where(path) if path[:1] != ("key",) else _key_where(source, path)
+    val = f" = {_short(value)}" if show_value else ""
+    return f"{where} {format_path(shown)}{val}: {msg}"
+
+
+def _key_where(source: Source, key_path) -> str:
+    if key_path in source.positions:
+        line, col = source.positions[key_path]
+        return f"{source.name}:{line}:{col}"
+    return source.where(key_path[1:])
+
+
+def _yaml_error(name: str, text: str, exc: yaml.YAMLError) -> ConfigError:
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    if mark is None:
+        return ConfigError(f"{name}: YAML error: {problem}")
+    lines = [f"{name}:{mark.line + 1}:{mark.column + 1} YAML syntax error: {problem}"]
+    src = text.splitlines()
+    if 0 <= mark.line < len(src):
+        lines.append(f"    {mark.line + 1:4d} | {src[mark.line]}")
+        lines.append("         | " + " " * mark.column + "^")
+    return ConfigError(lines)
+
+
+def parse_override(item: str) -> tuple[Path_, Any]:
+    """Parse ``a.b.0.c=value`` into a path and a YAML-parsed value.
+
+    Raises
+    ------
+    ConfigError
+        When the override has no ``=`` or an empty path.
+    """
+    if "=" not in item:
+        raise ConfigError(f"command line --set {item}: expected PATH=VALUE, "
+                          "e.g. controllers.0.alpha1=2.5")
+    key, raw = item.split("=", 1)
+    parts = [p for p in key.strip().split(".")]
+    if not key.strip() or any(not p for p in parts):
+        raise ConfigError(f"command line --set {item}: empty field path")
+    path = tuple(int(p) if p.isdigit() else p for p in parts)
+    try:
+        value = yaml.load(raw, Loader=_Loader) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    return path, value
+
+
+def apply_override(data: Any, path: Path_, value: Any, item: str) -> None:
+    """Set ``data[path] = value`` in place, creating mappings as needed."""
+    cur = data
+    for i, part in enumerate(path[:-1]):
+        if isinstance(cur, list):
+            if not isinstance(part, int) or not 0 <= part < len(cur):
+                raise ConfigError(f"command line --set {item}: {format_path(path[:i + 1])} "
+                                  f"does not exist (the list has {len(cur)} entries)")
+            cur = cur[part]
+        elif isinstance(cur, dict):
+            if part not in cur or not isinstance(cur[part], dict | list):
+                cur[part] = {}
+            cur = cur[part]
+        else:
+            raise ConfigError(f"command line --set {item}: {format_path(path[:i])} "
+                              "is not a mapping or a list")
+    last = path[-1]
+    if isinstance(cur, list):
+        if not isinstance(last, int) or not 0 <= last < len(cur):
+            raise ConfigError(f"command line --set {item}: index {last} out of range")
+    elif not isinstance(cur, dict):
+        raise ConfigError(f"command line --set {item}: {format_path(path[:-1])} "
+                          "is not a mapping or a list")
+    cur[last] = value
+
+
+def mark_user_source(data: dict, paths: list[Path_]) -> None:
+    """A controller whose parameters were overridden carries ``source: user``."""
+    for path in paths:
+        if (len(path) >= 3 and path[0] == "controllers" and isinstance(path[1], int)
+                and path[2] not in ("source", "note", "label")):
+            ctrl = data.get("controllers", [])
+            if 0 <= path[1] < len(ctrl) and isinstance(ctrl[path[1]], dict):
+                ctrl[path[1]]["source"] = "user"
+
+
+def validate_data(data: Any, source: Source):
+    """Validate a parsed document into an :class:`Experiment`; raise one ConfigError with
+    every problem found."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source.name}:1:1 the experiment file must be a mapping of "
+                          f"fields (name, plant, controllers, ...), got {type(data).__name__}")
+    model = experiment_model()
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        lines = _describe(exc.errors(include_url=False), data, source)
+        n = len(lines)
+        head = f"{source.name}: {n} error{'s' if n != 1 else ''} in the experiment"
+        raise ConfigError([head, *lines]) from None
+    except RecursionError:
+        raise ConfigError(f"{source.name}: the document is nested too deeply") from None
+
+
+def load_experiment(path: str | Path, overrides: list[str] | tuple = ()):
+    """Read, override and validate an experiment file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : list of str
+        ``PATH=VALUE`` items (``controllers.0.alpha1=2.5``); values are parsed as YAML.
+
+    Returns
+    -------
+    (experiment, data) : tuple
+        The validated model and the raw document after overrides.
+
+    Raises
+    ------
+    ConfigError
+        For an unreadable file, a YAML syntax error or any invalid field, with positions.
+    """
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{name}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{name}: cannot read the file ({exc})") from None
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        raise _yaml_error(name, text, exc) from None
+    except RecursionError:
+        raise ConfigError(f"{name}: the document is nested too deeply") from None
+    positions = _positions(node) if node is not None else {}
+    data = copy.deepcopy(data) if data is not None else {}
+    applied: dict[Path_, str] = {}
+    for item in overrides:
+        opath, value = parse_override(item)
+        if not isinstance(data, dict):
+            break
+        apply_override(data, opath, value, item)
+        applied[opath] = item
+    if isinstance(data, dict):
+        mark_user_source(data, list(applied))
+    experiment = validate_data(data, Source(name, positions, applied))
+    return experiment, data

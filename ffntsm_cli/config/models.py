@@ -1,0 +1,193 @@
+"""Pydantic models of an experiment file.
+
+The plant and controller entries are unions discriminated by ``type``; their members are the
+registered plugins (see :mod:`ffntsm_cli.registry`), so the schema grows when a plugin is
+installed. :func:`experiment_model` builds the model once per process.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Annotated, Literal, Union
+
+from pydantic import Field, field_validator, model_validator
+
+from ffntsm_cli import registry
+from ffntsm_cli.errors import ExpressionError
+from ffntsm_cli.params import Number, Strict, positive
+from ffntsm_cli.signals import check_expression
+
+FigureKind = Literal["tracking_error", "states", "phase", "control"]
+#: Minimum number of steps a horizon must hold.
+MIN_STEPS = 10
+#: Most steps a single run may take (guards against dt typos such as 1e-9).
+MAX_STEPS = 20_000_000
+
+
+class InitialState(Strict):
+    """Initial plant state ``x(0) = (x1, x2)``."""
+
+    x1: Number
+    x2: Number
+
+
+class SimulationConfig(Strict):
+    """Integrator settings.
+
+    ``control_update: sampled`` holds the control constant over each step (sampled-data, the
+    default); ``continuous`` re-evaluates it at every RK4 stage.
+    """
+
+    integrator: Literal["rk4", "euler"] = "rk4"
+    dt: positive("dt", "integrator") = 1e-3
+    t_final: positive("t_final", "horizon") = 10.0
+    control_update: Literal["sampled", "continuous"] = "sampled"
+    record_every: int = Field(default=1, ge=1)
+
+    @model_validator(mode="after")
+    def _steps(self):
+        n = self.t_final / self.dt
+        if n < MIN_STEPS:
+            raise ValueError(
+                f"t_final / dt = {n:g}: the horizon must hold at least {MIN_STEPS} steps")
+        if n > MAX_STEPS:
+            raise ValueError(f"t_final / dt = {n:g}: at most {MAX_STEPS} steps are allowed")
+        return self
+
+    @property
+    def steps(self) -> int:
+        """Number of integration steps."""
+        return int(round(self.t_final / self.dt))
+
+
+class MetricsConfig(Strict):
+    """How the metrics are defined (the paper does not say; NOTES.md).
+
+    ``threshold`` is the band on ``|e1|`` for the convergence time; ``mode`` takes the first
+    entry into the band or the last exit from it. TV (41) and effort are computed on samples
+    ``sample_step`` apart (default: every step) inside ``window`` (default: the whole run).
+    ``effort`` names the definition that the paper tables use; both are always in metrics.csv.
+    """
+
+    threshold: positive("threshold", "metrics") = 0.01
+    mode: Literal["first_entry", "last_exit"] = "first_entry"
+    sample_step: positive("sample_step", "metrics") | None = None
+    window: tuple[Number, Number] | None = None
+    effort: Literal["l2_samples", "l2_integral"] = "l2_samples"
+
+    @field_validator("window")
+    @classmethod
+    def _window(cls, v):
+        if v is not None and not (0 <= v[0] < v[1]):
+            raise ValueError("window must be [start, end] with 0 <= start < end")
+        return v
+
+
+class FieldErrors(ValueError):
+    """Errors of a cross-field check, each with the path of the field it concerns.
+
+    Pydantic keeps the exception in the error's ``ctx``, so the loader can point at the field
+    (and its line) instead of the document root.
+    """
+
+    def __init__(self, items: list[tuple[tuple, str]]):
+        self.items = items
+        super().__init__("; ".join(".".join(map(str, p)) + ": " + m for p, m in items))
+
+
+def _default_figures() -> dict:
+    return {k: f"{k}.png" for k in ("tracking_error", "states", "phase", "control")}
+
+
+class OutputConfig(Strict):
+    """Where results go: the run directory is ``directory/<name>`` unless ``--out`` is given.
+
+    ``figures`` maps each figure kind to its file name under ``figures/``; ``timeseries``
+    turns the per-controller CSV time series on or off.
+    """
+
+    directory: str = "results"
+    figures: dict[FigureKind, Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+\.png$")]] = (
+        Field(default_factory=_default_figures))
+    timeseries: bool = True
+
+
+def _expression(variables):
+    def check(v):
+        try:
+            check_expression(v, variables)
+        except ExpressionError as exc:
+            raise ValueError(str(exc)) from None
+        return v.strip()
+
+    return check
+
+
+def _union(group: str):
+    members = tuple(registry.config_model(group, n) for n in registry.plugins(group))
+    if len(members) == 1:
+        return members[0]
+    return Annotated[Union[members], Field(discriminator="type")]  # noqa: UP007
+
+
+@cache
+def experiment_model():
+    """Build the :class:`Experiment` model from the registered plugins (cached)."""
+    plant_union = _union(registry.PLANTS)
+    controller_union = _union(registry.CONTROLLERS)
+
+    class Experiment(Strict):
+        """One experiment: a plant, signals, an initial state and the controllers to compare.
+
+        ``paper`` turns on the comparison with the paper's Simulation 2 (Tables 2-3, claims,
+        REPRODUCTION.md).
+        """
+
+        name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
+        description: str = ""
+        plant: plant_union
+        reference: str = "0"
+        disturbance: str = "0"
+        initial_state: InitialState
+        controllers: list[controller_union] = Field(min_length=1, max_length=64)
+        simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+        metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+        output: OutputConfig = Field(default_factory=OutputConfig)
+        paper: Literal["simulation2"] | None = None
+
+        _ref = field_validator("reference")(_expression(("t",)))
+        _dist = field_validator("disturbance")(_expression(("t", "x1", "x2")))
+
+        @field_validator("controllers")
+        @classmethod
+        def _unique_labels(cls, v):
+            seen = set()
+            for c in v:
+                if c.label in seen:
+                    raise ValueError(f"controller labels must be unique; {c.label!r} repeats")
+                seen.add(c.label)
+            return v
+
+        @model_validator(mode="after")
+        def _checks(self):
+            problems = []
+            plant = registry.create(registry.PLANTS, self.plant)
+            msg = plant.validate_initial_state(self.initial_state.x1, self.initial_state.x2)
+            if msg:
+                problems.append((("initial_state",), msg))
+            if self.metrics.sample_step is not None:
+                ratio = self.metrics.sample_step / self.simulation.dt
+                if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+                    problems.append((("metrics", "sample_step"),
+                                     "must be a whole multiple of simulation.dt = "
+                                     f"{self.simulation.dt:g}"))
+            if self.metrics.window is not None and self.metrics.window[1] > (
+                    self.simulation.t_final + 1e-12):
+                problems.append((("metrics", "window"),
+                                 "must end at or before simulation.t_final = "
+                                 f"{self.simulation.t_final:g}"))
+            if problems:
+                raise FieldErrors(problems)
+            return self
+
+    return Experiment

@@ -1,0 +1,89 @@
+"""The proposed FFNTSM controller, eq. (16)-(18) with (29), in the tracking form (32)-(33).
+
+Surface (32): ``s = e2 + alpha1 sig^{k1}(e1) + beta1 sig^{k2}(e1)`` with the variable exponents
+``k1, k2`` of (16) on ``|e1|``. Control (33)::
+
+    u = -b^-1 [ f - x1d'' + alpha1 k1 |e1|^(k1-1) w + sat(beta1 k2 |e1|^(k2-1) w, h)
+                + alpha2 sig^{gamma1}(s) + beta2 sig^{gamma2}(s) + k rho(lambda, s) ]
+
+with ``gamma1, gamma2`` the variable exponents of (17) built from ``n1, n2`` on ``|s|``.
+
+Deviations and choices (NOTES.md):
+
+* ``w`` is ``x2`` as (33) is printed (``derivative_term: printed``) or ``e2``, the derivative of
+  surface (32) (``derivative_term: exact``). Only ``exact`` makes ``s'`` equal (17) when the
+  saturation is inactive; with a moving reference ``printed`` leaves a residual.
+* ``rho(lambda, s)`` of (29) is computed as ``tanh(lambda s / 2)``; ``switching: sign`` uses the
+  discontinuous ``sign(s)`` of (18) instead.
+* The saturated term returns ``+-h`` at ``e1 = 0`` (its limit), never NaN.
+* At exactly ``|z| = 1`` the exponents follow ``exponent_at_one`` (``inner``: eq. (8)).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
+from ffntsm_cli.core import sat_singular_term, sig, switching, variable_exponents
+from ffntsm_cli.params import between, positive
+
+T2 = "Theorem 2"
+
+
+class ProposedParams(ControllerParams):
+    """Gains of (32)-(33); defaults are the paper's Simulation 2 values."""
+
+    alpha1: positive("alpha1", T2) = 1.0
+    beta1: positive("beta1", T2) = 1.0
+    alpha2: positive("alpha2", T2) = 1.0
+    beta2: positive("beta2", T2) = 1.0
+    m1: between("m1", 1.0, None, T2) = 9 / 5
+    m2: between("m2", 0.5, 1.0, T2) = 5 / 9
+    n1: between("n1", 1.0, None, T2) = 9 / 5
+    n2: between("n2", 0.5, 1.0, T2) = 5 / 9
+    k: positive("k", "Theorem 2, k >= sup|d|") = 2.0
+    h: positive("h", "eq. (19)") = 0.1
+    lam: positive("lambda", "eq. (29)") = Field(default=100.0, alias="lambda")
+    switching: Literal["smooth", "sign"] = "smooth"
+    derivative_term: Literal["printed", "exact"] = "printed"
+    exponent_at_one: Literal["inner", "midpoint"] = "inner"
+
+
+class Proposed(Controller):
+    """Fast fixed-time nonsingular terminal sliding-mode control, eq. (32)-(33)."""
+
+    Params = ProposedParams
+    summary = "proposed FFNTSM, eq. (32)-(33) with smooth switching (29)"
+
+    def surface(self, e1, e2):
+        """Eq. (32): ``s = e2 + alpha1 sig^{k1}(e1) + beta1 sig^{k2}(e1)``."""
+        p = self.params
+        k1, k2 = variable_exponents(abs(e1), p.m1, p.m2, p.exponent_at_one)
+        return e2 + p.alpha1 * sig(e1, k1) + p.beta1 * sig(e1, k2)
+
+    def control(self, c: ControlInput):
+        """Eq. (33); see the module docstring for the readings."""
+        p = self.params
+        a = abs(c.e1)
+        k1, k2 = variable_exponents(a, p.m1, p.m2, p.exponent_at_one)
+        s = c.e2 + p.alpha1 * sig(c.e1, k1) + p.beta1 * sig(c.e1, k2)  # eq. (32)
+        w = c.x2 if p.derivative_term == "printed" else c.e2
+        g1, g2 = variable_exponents(abs(s), p.n1, p.n2, p.exponent_at_one)  # eq. (17)
+        bracket = (
+            c.f - c.ddx1d
+            + p.alpha1 * k1 * a ** (k1 - 1.0) * w
+            + sat_singular_term(p.beta1 * k2, a, k2, w, p.h)  # eq. (19)
+            + p.alpha2 * sig(s, g1) + p.beta2 * sig(s, g2)
+            + p.k * switching(s, p.lam, p.switching)  # eq. (29)
+        )
+        return -bracket / c.b, s
+
+    def bound(self):
+        """Theorem 2, eq. (20), as printed (the consistent reading is in ``parts``)."""
+        from ffntsm_cli.bounds import theorem2_tmax
+
+        p = self.params
+        return theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
+                             reading="printed")

@@ -1,0 +1,1 @@
+"""Writing results: CSV tables, PNG figures and the run manifest."""

@@ -1,0 +1,55 @@
+"""CSV writing with a fixed, reproducible number format.
+
+Floats are written with ``repr`` (the shortest text that round-trips), NaN as ``nan``; rows
+and columns keep the order given, so two runs of the same config give byte-identical files.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def fmt(value) -> str:
+    """Text of one CSV cell."""
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if value is None:
+        return ""
+    return str(value)
+
+
+def write_csv(path: Path, columns: list[str], rows: list[dict]) -> None:
+    """Write ``rows`` (dicts) under ``columns`` to ``path``."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(columns)
+        for row in rows:
+            w.writerow([fmt(row.get(c)) for c in columns])
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    """Rows of a CSV file as dicts of strings."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def write_timeseries(path: Path, traj, i: int = 0) -> None:
+    """``t, x1, x2, x1d, e1, e2, s, u`` of trajectory ``i`` of a Trajectory."""
+    cols = ["t", "x1", "x2", "x1d", "e1", "e2", "s", "u"]
+    data = np.column_stack([traj.t] + [traj.column(c, i) for c in cols[1:3]] + [traj.x1d]
+                           + [traj.column(c, i) for c in cols[4:]])
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        fh.write(",".join(cols) + "\n")
+        for row in data.tolist():
+            fh.write(",".join(fmt(v) for v in row) + "\n")

@@ -1,0 +1,220 @@
+"""One experiment, end to end: config -> simulations -> metrics -> files.
+
+Both the command line and the Python API call :func:`run_experiment`; neither holds any
+orchestration of its own. Outputs are written into a temporary directory next to the run
+directory and renamed into place at the end, so a failed or interrupted run leaves nothing
+half-written, and an existing run directory is replaced only with ``force=True``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ffntsm_cli import registry
+from ffntsm_cli.config import load_experiment
+from ffntsm_cli.errors import FfntsmError, SimulationError
+from ffntsm_cli.metrics import compute_metrics
+from ffntsm_cli.report import figures as figs
+from ffntsm_cli.report.manifest import write_manifest
+from ffntsm_cli.report.tables import write_csv, write_timeseries
+from ffntsm_cli.signals import Disturbance, Reference
+from ffntsm_cli.simulate import simulate
+
+METRIC_COLUMNS = [
+    "label", "controller", "source", "status", "convergence_time", "t_max", "bound_formula",
+    "tv", "effort_l2_samples", "effort_l2_integral", "max_abs_u", "steady_rms_e1",
+    "steady_max_e1", "iae", "ise", "itae", "note", "error",
+]
+
+
+@dataclass
+class RunResult:
+    """What a run produced.
+
+    Attributes
+    ----------
+    experiment : Experiment
+        The validated config.
+    run_dir : Path
+        Where the files are.
+    rows : list of dict
+        One metrics row per controller, in config order.
+    trajectories : dict
+        Label -> Trajectory of the successful runs.
+    failures : dict
+        Label -> SimulationError of the failed runs.
+    """
+
+    experiment: object
+    run_dir: Path
+    rows: list[dict]
+    trajectories: dict = field(default_factory=dict)
+    failures: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True when every controller ran to the end."""
+        return not self.failures
+
+
+def build(experiment):
+    """Instantiate the plant, signals and controllers of a validated experiment."""
+    plant = registry.create(registry.PLANTS, experiment.plant)
+    reference = Reference(experiment.reference)
+    disturbance = Disturbance(experiment.disturbance)
+    controllers = [registry.create(registry.CONTROLLERS, c) for c in experiment.controllers]
+    return plant, reference, disturbance, controllers
+
+
+def simulate_all(experiment, plant, reference, disturbance, controllers, progress=None):
+    """Run every controller; a failure stops that controller only.
+
+    Returns
+    -------
+    (trajectories, failures, timings) : tuple of dicts keyed by label
+    """
+    sim = experiment.simulation
+    x0 = [experiment.initial_state.x1, experiment.initial_state.x2]
+    trajs, failures, timings = {}, {}, {}
+    for ctrl in controllers:
+        start = time.perf_counter()
+        cb = (lambda frac, lab=ctrl.label: progress(lab, frac)) if progress else None
+        try:
+            trajs[ctrl.label] = simulate(
+                plant, ctrl, reference, disturbance, x0, dt=sim.dt, t_final=sim.t_final,
+                integrator=sim.integrator, control_update=sim.control_update,
+                record_every=sim.record_every, progress=cb)
+        except SimulationError as exc:
+            failures[ctrl.label] = exc
+        timings[ctrl.label] = round(time.perf_counter() - start, 3)
+    return trajs, failures, timings
+
+
+def metric_rows(experiment, controllers, trajs, failures) -> list[dict]:
+    """One metrics row per controller (failed ones carry the error and NaN metrics)."""
+    m = experiment.metrics
+    rows = []
+    for ctrl in controllers:
+        p = ctrl.params
+        bound = ctrl.bound()
+        row = {"label": p.label, "controller": p.type, "source": p.source, "note": p.note,
+               "t_max": bound.t_max if bound is not None else math.nan,
+               "bound_formula": bound.formula if bound is not None else ""}
+        if p.label in trajs:
+            tr = trajs[p.label]
+            row.update(compute_metrics(
+                tr.t, tr.column("e1"), tr.column("u"), tr.dt, threshold=m.threshold,
+                mode=m.mode, sample_step=m.sample_step, window=m.window))
+            row["status"] = "ok"
+        else:
+            row.update({c: math.nan for c in METRIC_COLUMNS[7:16]})
+            row["status"] = "failed"
+            row["error"] = str(failures[p.label])
+        rows.append(row)
+    return rows
+
+
+def _resolved_yaml(experiment) -> str:
+    data = experiment.model_dump(mode="json", by_alias=True)
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+def write_outputs(tmp: Path, experiment, plant, controllers, trajs, rows) -> None:
+    """Write every output file of a run into ``tmp`` (manifest excluded)."""
+    write_csv(tmp / "metrics.csv", METRIC_COLUMNS, rows)
+    if experiment.output.timeseries:
+        (tmp / "timeseries").mkdir()
+        for label, tr in trajs.items():
+            write_timeseries(tmp / "timeseries" / f"{label}.csv", tr)
+    (tmp / "config.resolved.yaml").write_text(_resolved_yaml(experiment), encoding="utf-8")
+    ok = [trajs[c.label] for c in controllers if c.label in trajs]
+    if ok and experiment.output.figures:
+        (tmp / "figures").mkdir()
+        names = display_names(controllers)
+        for kind, fname in experiment.output.figures.items():
+            figs.save(figs.build(kind, ok, plant, names), tmp / "figures" / fname)
+    if experiment.paper == "simulation2":
+        from ffntsm_cli.report import paper
+
+        paper.write_comparison(tmp, experiment, controllers, trajs, rows)
+
+
+def display_names(controllers) -> dict[str, str]:
+    """Label -> name shown in figures and tables."""
+    return {c.label: c.label for c in controllers}
+
+
+def run_dir_for(experiment, out: str | Path | None) -> Path:
+    """The run directory: ``out`` or ``output.directory / name``."""
+    return Path(out) if out is not None else Path(experiment.output.directory) / experiment.name
+
+
+def run_experiment(config: str | Path, overrides=(), out=None, force: bool = False,
+                   progress=None) -> RunResult:
+    """Run an experiment file and write its results.
+
+    Parameters
+    ----------
+    config : str or Path
+        The YAML experiment file.
+    overrides : sequence of str
+        ``PATH=VALUE`` overrides (``controllers.0.alpha1=2.5``).
+    out : str or Path, optional
+        Run directory (default ``output.directory/<name>``).
+    force : bool
+        Replace an existing run directory.
+    progress : callable, optional
+        ``progress(label, fraction)`` during the simulations.
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    ConfigError
+        Invalid config, or the run directory exists and ``force`` is False.
+    """
+    experiment, _ = load_experiment(config, list(overrides))
+    run_dir = run_dir_for(experiment, out)
+    if run_dir.exists() and not force:
+        raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
+    plant, reference, disturbance, controllers = build(experiment)
+    start = time.perf_counter()
+    trajs, failures, timings = simulate_all(experiment, plant, reference, disturbance,
+                                            controllers, progress)
+    rows = metric_rows(experiment, controllers, trajs, failures)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = run_dir.parent / f".tmp-{run_dir.name}-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        write_outputs(tmp, experiment, plant, controllers, trajs, rows)
+        timings["total"] = round(time.perf_counter() - start, 3)
+        write_manifest(tmp / "manifest.json", config=str(config), overrides=list(overrides),
+                       timings=timings,
+                       status={r["label"]: r["status"] for r in rows})
+        _replace(tmp, run_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return RunResult(experiment, run_dir, rows, trajs, failures)
+
+
+def _replace(tmp: Path, run_dir: Path) -> None:
+    """Move ``tmp`` to ``run_dir``, replacing an old run only once the new one is complete."""
+    if run_dir.exists():
+        old = run_dir.parent / f".old-{run_dir.name}-{os.getpid()}"
+        run_dir.rename(old)
+        tmp.rename(run_dir)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        tmp.rename(run_dir)

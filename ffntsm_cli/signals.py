@@ -1,0 +1,261 @@
+"""References and disturbances given as expressions, parsed safely, with exact derivatives.
+
+An expression is a string such as ``"sin(0.5*pi*t)"`` or ``"sin(10*x1) + cos(x2)"``. It is
+parsed with :mod:`ast` and accepted only if every node is on a whitelist: numbers, the names
+``t`` (and ``x1, x2`` for disturbances), the constants ``pi`` and ``e``, the arithmetic
+operators ``+ - * / **`` and calls of the named math functions in :data:`FUNCTIONS`. Nothing
+else (attributes, subscripts, lambdas, comprehensions, keywords, imports, strings) gets
+through. The accepted tree is translated node by node into a sympy expression (sympy's own
+parser is never called on user text), differentiated exactly and compiled with
+``sympy.lambdify`` into vectorised numpy functions.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ffntsm_cli.errors import ExpressionError
+
+#: Longest expression accepted, in characters.
+MAX_LENGTH = 500
+#: Largest number of AST nodes accepted.
+MAX_NODES = 200
+#: Largest absolute numeric literal accepted.
+MAX_LITERAL = 1e12
+#: Largest literal exponent accepted in ``a ** n`` (towers are refused outright).
+MAX_EXPONENT = 100
+
+#: Whitelisted functions (name -> sympy attribute).
+FUNCTIONS = {
+    "sin": "sin", "cos": "cos", "tan": "tan", "asin": "asin", "acos": "acos", "atan": "atan",
+    "sinh": "sinh", "cosh": "cosh", "tanh": "tanh", "exp": "exp", "log": "log",
+    "sqrt": "sqrt", "abs": "Abs", "sign": "sign",
+}
+CONSTANTS = ("pi", "e")
+
+_BINOPS = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
+_UNARY = (ast.UAdd, ast.USub)
+
+
+def _refuse(source: str, node: ast.AST | None, what: str) -> ExpressionError:
+    where = ""
+    if node is not None and hasattr(node, "col_offset"):
+        seg = ast.get_source_segment(source, node) or ""
+        where = f" at column {node.col_offset + 1}" + (f" ({seg[:40]!r})" if seg else "")
+    return ExpressionError(f"expression {source[:60]!r}: {what}{where}")
+
+
+def _literal_value(node: ast.AST) -> float | None:
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return float(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, _UNARY):
+        v = _literal_value(node.operand)
+        return None if v is None else (-v if isinstance(node.op, ast.USub) else v)
+    return None
+
+
+def check_expression(source: str, variables: tuple[str, ...]) -> ast.Expression:
+    """Parse ``source`` and check every node against the whitelist.
+
+    Parameters
+    ----------
+    source : str
+        The expression text.
+    variables : tuple of str
+        Names of the free variables allowed (e.g. ``("t",)``).
+
+    Returns
+    -------
+    ast.Expression
+        The parsed, accepted tree.
+
+    Raises
+    ------
+    ExpressionError
+        Naming the refused token and its column.
+    """
+    if not isinstance(source, str):
+        raise ExpressionError(f"expression must be a string, got {type(source).__name__}")
+    if len(source) > MAX_LENGTH:
+        raise ExpressionError(
+            f"expression is {len(source)} characters long; at most {MAX_LENGTH} are allowed")
+    if not source.strip():
+        raise ExpressionError("expression is empty")
+    try:
+        tree = ast.parse(source.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(
+            f"expression {source[:60]!r}: syntax error at column {exc.offset}") from None
+    nodes = list(ast.walk(tree))
+    if len(nodes) > MAX_NODES:
+        raise ExpressionError(
+            f"expression {source[:60]!r} has {len(nodes)} nodes; at most {MAX_NODES} are allowed")
+    src = source.strip()
+    allowed_names = set(variables) | set(CONSTANTS)
+    callee = {id(n.func) for n in nodes if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+              and n.func.id in FUNCTIONS}
+    for node in nodes:
+        if id(node) in callee:
+            continue
+        if isinstance(node, ast.Expression | ast.Load):
+            continue
+        if isinstance(node, ast.Constant):
+            if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+                raise _refuse(src, node, "only numeric literals are allowed")
+            if not math.isfinite(node.value) or abs(node.value) > MAX_LITERAL:
+                raise _refuse(src, node, f"numeric literal larger than {MAX_LITERAL:g} refused")
+        elif isinstance(node, ast.Name):
+            if node.id not in allowed_names:
+                hint = ", ".join(sorted(allowed_names))
+                raise _refuse(src, node, f"name {node.id!r} is not allowed (allowed: {hint})")
+        elif isinstance(node, ast.BinOp):
+            if not isinstance(node.op, _BINOPS):
+                raise _refuse(src, node, f"operator {type(node.op).__name__} is not allowed")
+            if isinstance(node.op, ast.Pow):
+                if isinstance(node.right, ast.BinOp) and isinstance(node.right.op, ast.Pow):
+                    raise _refuse(src, node, "exponent towers (a ** b ** c) are refused")
+                v = _literal_value(node.right)
+                if v is not None and abs(v) > MAX_EXPONENT:
+                    raise _refuse(src, node, f"exponent larger than {MAX_EXPONENT} refused")
+        elif isinstance(node, ast.UnaryOp):
+            if not isinstance(node.op, _UNARY):
+                raise _refuse(src, node, f"operator {type(node.op).__name__} is not allowed")
+        elif isinstance(node, ast.operator | ast.unaryop):
+            continue
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+                name = node.func.id if isinstance(node.func, ast.Name) else "this call"
+                raise _refuse(src, node, f"function {name!r} is not allowed "
+                                         f"(allowed: {', '.join(sorted(FUNCTIONS))})")
+            if node.keywords or len(node.args) != 1:
+                raise _refuse(src, node, "functions take exactly one positional argument")
+        else:
+            raise _refuse(src, node, f"{type(node).__name__} is not allowed")
+    return tree
+
+
+def _to_sympy(node: ast.AST, symbols: dict):
+    import sympy as sp
+
+    if isinstance(node, ast.Expression):
+        return _to_sympy(node.body, symbols)
+    if isinstance(node, ast.Constant):
+        v = node.value
+        return sp.Integer(v) if isinstance(v, int) else sp.Float(repr(v))
+    if isinstance(node, ast.Name):
+        if node.id == "pi":
+            return sp.pi
+        if node.id == "e":
+            return sp.E
+        return symbols[node.id]
+    if isinstance(node, ast.UnaryOp):
+        v = _to_sympy(node.operand, symbols)
+        return -v if isinstance(node.op, ast.USub) else v
+    if isinstance(node, ast.BinOp):
+        a, b = _to_sympy(node.left, symbols), _to_sympy(node.right, symbols)
+        op = node.op
+        if isinstance(op, ast.Add):
+            return a + b
+        if isinstance(op, ast.Sub):
+            return a - b
+        if isinstance(op, ast.Mult):
+            return a * b
+        if isinstance(op, ast.Div):
+            return a / b
+        return a**b
+    if isinstance(node, ast.Call):
+        return getattr(sp, FUNCTIONS[node.func.id])(_to_sympy(node.args[0], symbols))
+    raise AssertionError(f"unchecked node {node!r}")  # check_expression ran first
+
+
+@dataclass(frozen=True)
+class Expression:
+    """A checked expression in the given variables, compiled lazily.
+
+    Parameters
+    ----------
+    source : str
+        The expression text (already accepted by :func:`check_expression`).
+    variables : tuple of str
+        The free variables, in the order the compiled functions take them.
+    """
+
+    source: str
+    variables: tuple[str, ...]
+
+    @classmethod
+    def parse(cls, source: str, variables: tuple[str, ...]) -> Expression:
+        """Check ``source`` and return the expression (see :func:`check_expression`)."""
+        check_expression(source, variables)
+        return cls(source.strip(), tuple(variables))
+
+    @cached_property
+    def sympy(self):
+        """The sympy expression built from the checked tree."""
+        import sympy as sp
+
+        symbols = {v: sp.Symbol(v, real=True) for v in self.variables}
+        return _to_sympy(check_expression(self.source, self.variables), symbols)
+
+    def derivative(self, var: str, order: int = 1):
+        """Exact symbolic derivative with respect to ``var`` (a sympy expression)."""
+        import sympy as sp
+
+        return sp.diff(self.sympy, sp.Symbol(var, real=True), order)
+
+    def compile(self, expr=None):
+        """Vectorised numpy function of :attr:`variables` for ``expr`` (default: itself)."""
+        import sympy as sp
+
+        expr = self.sympy if expr is None else expr
+        syms = [sp.Symbol(v, real=True) for v in self.variables]
+        fn = sp.lambdify(syms, expr, modules="numpy")
+
+        def evaluate(*args):
+            shape = np.broadcast(*[np.asarray(a) for a in args]).shape
+            return np.broadcast_to(np.asarray(fn(*args), dtype=float), shape).astype(float)
+
+        return evaluate
+
+
+class Reference:
+    """Desired trajectory ``x1d(t)`` with exact first and second derivatives.
+
+    Parameters
+    ----------
+    source : str
+        Expression in ``t``.
+    """
+
+    def __init__(self, source: str):
+        self.expression = Expression.parse(source, ("t",))
+        self.value = self.expression.compile()
+        self.first = self.expression.compile(self.expression.derivative("t", 1))
+        self.second = self.expression.compile(self.expression.derivative("t", 2))
+
+    def __call__(self, t):
+        """``(x1d, x1d', x1d'')`` at times ``t`` (array)."""
+        return self.value(t), self.first(t), self.second(t)
+
+
+class Disturbance:
+    """Matched disturbance ``d(t, x1, x2)``.
+
+    Parameters
+    ----------
+    source : str
+        Expression in ``t, x1, x2``.
+    """
+
+    def __init__(self, source: str):
+        self.expression = Expression.parse(source, ("t", "x1", "x2"))
+        self._fn = self.expression.compile()
+
+    def __call__(self, t, x1, x2):
+        """``d`` evaluated elementwise."""
+        return self._fn(t, x1, x2)
