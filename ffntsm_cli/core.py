@@ -113,7 +113,8 @@ def sat_singular_term(c, abs_z, p, w, h):
     -------
     float or ndarray
     """
-    cw = c * w
+    cw = np.asarray(c * w, dtype=float)
+    abs_z = np.asarray(abs_z, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         raw = cw * abs_z ** (p - 1.0)
     raw = np.where(cw == 0.0, 0.0, raw)

@@ -128,9 +128,11 @@ def check_expression(source: str, variables: tuple[str, ...]) -> ast.Expression:
         elif isinstance(node, ast.operator | ast.unaryop):
             continue
         elif isinstance(node, ast.Call):
-            if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
-                name = node.func.id if isinstance(node.func, ast.Name) else "this call"
-                raise _refuse(src, node, f"function {name!r} is not allowed "
+            if not isinstance(node.func, ast.Name):
+                raise _refuse(src, node.func,
+                              f"{type(node.func).__name__} is not allowed (only named functions)")
+            if node.func.id not in FUNCTIONS:
+                raise _refuse(src, node, f"function {node.func.id!r} is not allowed "
                                          f"(allowed: {', '.join(sorted(FUNCTIONS))})")
             if node.keywords or len(node.args) != 1:
                 raise _refuse(src, node, "functions take exactly one positional argument")

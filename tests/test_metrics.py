@@ -1,0 +1,90 @@
+"""Metric definitions against closed forms."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ffntsm_cli.metrics import (
+    compute_metrics,
+    convergence_time,
+    effort_l2_integral,
+    effort_l2_samples,
+    integral_errors,
+    sample_indices,
+    total_variation,
+)
+
+
+def test_convergence_time_interpolates_first_entry():
+    t = np.linspace(0, 5, 5001)
+    e = np.exp(-t)  # |e| = 0.01 at t = ln(100)
+    assert convergence_time(t, e, 0.01) == pytest.approx(math.log(100), abs=1e-6)
+
+
+def test_convergence_time_last_exit_sees_a_later_excursion():
+    t = np.linspace(0, 10, 10001)
+    e = np.exp(-t) + 0.05 * np.exp(-((t - 6.0) ** 2) / 0.01)  # a bump at t = 6 leaves the band
+    first = convergence_time(t, e, 0.01, "first_entry")
+    last = convergence_time(t, e, 0.01, "last_exit")
+    assert first == pytest.approx(math.log(100), abs=1e-3)
+    assert 6.0 < last < 6.3
+
+
+def test_convergence_time_edge_cases():
+    t = np.linspace(0, 1, 11)
+    assert math.isnan(convergence_time(t, np.ones(11), 0.1))
+    assert convergence_time(t, np.zeros(11), 0.1) == 0.0
+    assert convergence_time(t, np.zeros(11), 0.1, "last_exit") == 0.0
+    leaves = np.zeros(11)
+    leaves[-1] = 1.0
+    assert math.isnan(convergence_time(t, leaves, 0.1, "last_exit"))
+    with pytest.raises(ValueError):
+        convergence_time(t, leaves, 0.1, "other")
+
+
+def test_tv_of_a_sine_is_four_amplitudes_per_period():
+    t = np.linspace(0, 2, 200001)
+    assert total_variation(3 * np.sin(2 * np.pi * t)) == pytest.approx(24.0, rel=1e-6)
+
+
+def test_efforts():
+    u = np.full(101, 2.0)  # u = 2 held over [0, 1] with step 0.01
+    assert effort_l2_samples(u) == pytest.approx(math.sqrt(101 * 4.0))
+    assert effort_l2_integral(u, 0.01) == pytest.approx(2.0)
+
+
+def test_l2_integral_does_not_depend_on_the_step_but_samples_do():
+    vals = []
+    for dt in (1e-3, 1e-4):
+        t = np.arange(0, 1 + dt / 2, dt)
+        u = np.sin(2 * np.pi * t)
+        vals.append((effort_l2_samples(u), effort_l2_integral(u, dt)))
+    assert vals[0][1] == pytest.approx(vals[1][1], rel=1e-3)
+    assert vals[1][0] / vals[0][0] == pytest.approx(math.sqrt(10), rel=1e-3)
+
+
+def test_sample_indices_stride_and_window():
+    t = np.arange(0, 1.0005, 0.001)
+    idx = sample_indices(t, 0.001, 0.01, (0.2, 0.5))
+    assert t[idx[0]] == pytest.approx(0.2) and t[idx[-1]] == pytest.approx(0.5)
+    assert len(idx) == 31
+
+
+def test_integral_errors_closed_forms():
+    t = np.linspace(0, 1, 100001)
+    out = integral_errors(t, -t)  # |e1| = t
+    assert out["iae"] == pytest.approx(0.5, rel=1e-8)
+    assert out["ise"] == pytest.approx(1 / 3, rel=1e-8)
+    assert out["itae"] == pytest.approx(1 / 3, rel=1e-8)
+
+
+def test_compute_metrics_row_has_every_column():
+    t = np.linspace(0, 2, 2001)
+    row = compute_metrics(t, np.exp(-5 * t), np.cos(t), 1e-3, threshold=0.01,
+                          mode="first_entry")
+    assert set(row) == {"convergence_time", "tv", "effort_l2_samples", "effort_l2_integral",
+                        "max_abs_u", "steady_rms_e1", "steady_max_e1", "iae", "ise", "itae"}
+    assert row["convergence_time"] == pytest.approx(math.log(100) / 5, abs=1e-4)
+    assert row["max_abs_u"] == pytest.approx(1.0)
+    assert row["steady_max_e1"] <= 0.01
