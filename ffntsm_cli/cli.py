@@ -66,10 +66,11 @@ def run(config: ConfigArg,
         err.print("interrupted: no run directory was written", highlight=False)
         raise typer.Exit(130) from None
     table = Table(title=f"{result.experiment.name}: metrics ({result.run_dir}/metrics.csv)")
-    cols = ["label", "controller", "status", "convergence_time", "t_max", "tv",
-            "effort_l2_samples", "effort_l2_integral", "max_abs_u", "steady_rms_e1"]
-    for c in cols:
-        table.add_column(c, justify="left" if c in cols[:3] else "right")
+    cols = ["label", "status", "convergence_time", "t_max", "tv", "effort_l2_samples",
+            "max_abs_u", "steady_rms_e1"]
+    heads = ["label", "status", "T conv (s)", "T_max (s)", "TV", "effort", "max|u|", "rms e1"]
+    for c, head in zip(cols, heads, strict=True):
+        table.add_column(head, justify="left" if c in cols[:2] else "right")
     for row in result.rows:
         table.add_row(*[_num(row.get(c)) for c in cols])
     out.print(table)

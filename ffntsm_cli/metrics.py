@@ -172,6 +172,8 @@ def compute_metrics(t, e1, u, dt: float, *, threshold: float, mode: str,
     step = dt if sample_step is None else sample_step
     out = {
         "convergence_time": t_conv,
+        "first_entry_time": convergence_time(t, e1, threshold, "first_entry"),
+        "last_exit_time": convergence_time(t, e1, threshold, "last_exit"),
         "tv": total_variation(us),
         "effort_l2_samples": effort_l2_samples(us),
         "effort_l2_integral": effort_l2_integral(us, step),

@@ -28,7 +28,8 @@ from ffntsm_cli.signals import Disturbance, Reference
 from ffntsm_cli.simulate import simulate
 
 METRIC_COLUMNS = [
-    "label", "controller", "source", "status", "convergence_time", "t_max", "bound_formula",
+    "label", "controller", "source", "status", "convergence_time", "first_entry_time",
+    "last_exit_time", "t_max", "bound_formula",
     "tv", "effort_l2_samples", "effort_l2_integral", "max_abs_u", "steady_rms_e1",
     "steady_max_e1", "iae", "ise", "itae", "note", "error",
 ]
@@ -114,7 +115,8 @@ def metric_rows(experiment, controllers, trajs, failures) -> list[dict]:
                 mode=m.mode, sample_step=m.sample_step, window=m.window))
             row["status"] = "ok"
         else:
-            row.update({c: math.nan for c in METRIC_COLUMNS[7:16]})
+            row.update({c: math.nan for c in METRIC_COLUMNS
+                        if c not in row and c not in ("status", "error")})
             row["status"] = "failed"
             row["error"] = str(failures[p.label])
         rows.append(row)
@@ -126,8 +128,12 @@ def _resolved_yaml(experiment) -> str:
     return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
-def write_outputs(tmp: Path, experiment, plant, controllers, trajs, rows) -> None:
-    """Write every output file of a run into ``tmp`` (manifest excluded)."""
+def write_outputs(tmp: Path, experiment, built, trajs, rows) -> None:
+    """Write every output file of a run into ``tmp`` (manifest excluded).
+
+    ``built`` is the ``(plant, reference, disturbance, controllers)`` tuple of :func:`build`.
+    """
+    plant, reference, disturbance, controllers = built
     write_csv(tmp / "metrics.csv", METRIC_COLUMNS, rows)
     if experiment.output.timeseries:
         (tmp / "timeseries").mkdir()
@@ -143,7 +149,8 @@ def write_outputs(tmp: Path, experiment, plant, controllers, trajs, rows) -> Non
     if experiment.paper == "simulation2":
         from ffntsm_cli.report import paper
 
-        paper.write_comparison(tmp, experiment, controllers, trajs, rows)
+        paper.write_comparison(tmp, experiment, plant, reference, disturbance, controllers,
+                               trajs, rows)
 
 
 def display_names(controllers) -> dict[str, str]:
@@ -186,10 +193,10 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
     run_dir = run_dir_for(experiment, out)
     if run_dir.exists() and not force:
         raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
-    plant, reference, disturbance, controllers = build(experiment)
+    built = build(experiment)
     start = time.perf_counter()
-    trajs, failures, timings = simulate_all(experiment, plant, reference, disturbance,
-                                            controllers, progress)
+    trajs, failures, timings = simulate_all(experiment, *built, progress)
+    controllers = built[3]
     rows = metric_rows(experiment, controllers, trajs, failures)
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = run_dir.parent / f".tmp-{run_dir.name}-{os.getpid()}"
@@ -197,7 +204,7 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
-        write_outputs(tmp, experiment, plant, controllers, trajs, rows)
+        write_outputs(tmp, experiment, built, trajs, rows)
         timings["total"] = round(time.perf_counter() - start, 3)
         write_manifest(tmp / "manifest.json", config=str(config), overrides=list(overrides),
                        timings=timings,

@@ -219,8 +219,12 @@ class Expression:
         fn = sp.lambdify(syms, expr, modules="numpy")
 
         def evaluate(*args):
+            out = fn(*args)
+            if isinstance(out, np.ndarray) and out.dtype == float and all(
+                    np.shape(a) == out.shape for a in args if np.ndim(a)):
+                return out  # the common case: already an array of the right shape
             shape = np.broadcast(*[np.asarray(a) for a in args]).shape
-            return np.broadcast_to(np.asarray(fn(*args), dtype=float), shape).astype(float)
+            return np.broadcast_to(np.asarray(out, dtype=float), shape).astype(float)
 
         return evaluate
 

@@ -83,8 +83,9 @@ def test_compute_metrics_row_has_every_column():
     t = np.linspace(0, 2, 2001)
     row = compute_metrics(t, np.exp(-5 * t), np.cos(t), 1e-3, threshold=0.01,
                           mode="first_entry")
-    assert set(row) == {"convergence_time", "tv", "effort_l2_samples", "effort_l2_integral",
-                        "max_abs_u", "steady_rms_e1", "steady_max_e1", "iae", "ise", "itae"}
+    assert set(row) == {"convergence_time", "first_entry_time", "last_exit_time", "tv",
+                        "effort_l2_samples", "effort_l2_integral", "max_abs_u",
+                        "steady_rms_e1", "steady_max_e1", "iae", "ise", "itae"}
     assert row["convergence_time"] == pytest.approx(math.log(100) / 5, abs=1e-4)
     assert row["max_abs_u"] == pytest.approx(1.0)
     assert row["steady_max_e1"] <= 0.01
