@@ -21,6 +21,10 @@ TABLE3_COLUMNS = ["controller", "label", "type", "source", "tv", "paper_tv", "ef
                   "effort_ratio", "paper_effort_ratio", "sample_step", "window_start",
                   "window_end"]
 CLAIM_COLUMNS = ["id", "claim", "paper", "measured", "holds"]
+READING_COLUMNS = ["derivative_term", "threshold", "mode", "convergence_time",
+                   "paper_convergence_time", "difference", "max_e1_second_half"]
+#: Thresholds on |e1| tried when looking for the definition that reproduces Table 2.
+THRESHOLDS = (0.005, 0.01, 0.02)
 
 
 def _diff(a, b):
@@ -269,6 +273,40 @@ def explanation_facts(experiment, plant, reference, disturbance, controllers, tr
     return facts
 
 
+def reading_rows(experiment, plant, reference, disturbance, controllers, trajs):
+    """Convergence time of the proposed controller under both readings of (33) and several
+    metric definitions: which one reproduces Table 2's 1.32 s."""
+    from ffntsm_cli.metrics import convergence_time
+    from ffntsm_cli.registry import CONTROLLERS, create
+    from ffntsm_cli.simulate import simulate
+
+    prop = next((c for c in controllers if c.params.type == "proposed"), None)
+    if prop is None or prop.label not in trajs:
+        return []
+    sim = experiment.simulation
+    x0 = [experiment.initial_state.x1, experiment.initial_state.x2]
+    rows = []
+    for reading in ("printed", "exact"):
+        if reading == prop.params.derivative_term:
+            tr = trajs[prop.label]
+        else:
+            other = create(CONTROLLERS, prop.params.model_copy(update={"derivative_term": reading}))
+            tr = simulate(plant, other, reference, disturbance, x0, dt=sim.dt,
+                          t_final=sim.t_final, integrator=sim.integrator,
+                          control_update=sim.control_update)
+        t, e1 = tr.t, tr.column("e1")
+        late = float(abs(e1[t >= t[-1] / 2]).max())
+        for thr in THRESHOLDS:
+            for mode in ("first_entry", "last_exit"):
+                tc = convergence_time(t, e1, thr, mode)
+                rows.append({"derivative_term": reading, "threshold": thr, "mode": mode,
+                             "convergence_time": tc,
+                             "paper_convergence_time": paper.CONVERGENCE_TIME["proposed"],
+                             "difference": tc - paper.CONVERGENCE_TIME["proposed"],
+                             "max_e1_second_half": late})
+    return rows
+
+
 def write_comparison(directory: Path, experiment, plant, reference, disturbance, controllers,
                      trajs, rows) -> None:
     """Write table2.csv, table3.csv, claims.csv and REPRODUCTION.md into ``directory``."""
@@ -283,6 +321,8 @@ def write_comparison(directory: Path, experiment, plant, reference, disturbance,
     write_csv(directory / "table2.csv", TABLE2_COLUMNS, t2)
     write_csv(directory / "table3.csv", TABLE3_COLUMNS, t3)
     write_csv(directory / "claims.csv", CLAIM_COLUMNS, claim_rows)
+    write_csv(directory / "readings.csv", READING_COLUMNS,
+              reading_rows(experiment, plant, reference, disturbance, controllers, trajs))
     facts = explanation_facts(experiment, plant, reference, disturbance, controllers, trajs,
                               rows)
     text = reproduction_markdown(experiment, t2, t3, claim_rows, facts)

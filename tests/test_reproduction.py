@@ -1,0 +1,112 @@
+"""CI reproduction of the paper's Simulation 2: rerun the committed configs and compare.
+
+The regenerated tables must equal the committed files under results/ (numbers to 1e-9
+relative), so neither results/ nor the README (whose tables are rendered from results/) can
+drift from the code.
+"""
+
+import math
+import sys
+
+import pytest
+
+from ffntsm_cli import paper
+from ffntsm_cli.report.tables import read_csv
+from ffntsm_cli.runner import run_experiment
+
+from .conftest import CONFIGS, ROOT
+
+COMPARED = ("metrics.csv", "table2.csv", "table3.csv", "claims.csv", "readings.csv")
+
+
+@pytest.fixture(scope="module", params=["sip_compare", "sip_compare_exact"])
+def run(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(request.param) / "run"
+    result = run_experiment(CONFIGS / f"{request.param}.yaml", out=out)
+    return request.param, result
+
+
+def _same(a: str, b: str) -> bool:
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return a == b
+    if math.isnan(x) or math.isnan(y):
+        return math.isnan(x) and math.isnan(y)
+    return x == y or abs(x - y) <= 1e-9 * max(abs(x), abs(y))
+
+
+@pytest.mark.parametrize("name", COMPARED)
+def test_tables_equal_committed_results(run, name):
+    config, result = run
+    new = read_csv(result.run_dir / name)
+    old = read_csv(ROOT / "results" / config / name)
+    assert [list(r) for r in new[:1]] == [list(r) for r in old[:1]], "columns differ"
+    assert len(new) == len(old)
+    for i, (a, b) in enumerate(zip(new, old, strict=True)):
+        for col in a:
+            assert _same(a[col], b[col]), f"{name} row {i} {col}: {a[col]} != {b[col]}"
+
+
+def test_reproduction_md_equals_committed(run):
+    config, result = run
+    new = (result.run_dir / "REPRODUCTION.md").read_text()
+    assert new == (ROOT / "results" / config / "REPRODUCTION.md").read_text()
+
+
+def test_proposed_convergence_time_matches_table2(run):
+    config, result = run
+    row = next(r for r in result.rows if r["controller"] == "proposed")
+    if config == "sip_compare":  # the paper's reading reproduces Table 2
+        assert abs(row["convergence_time"] - 1.32) <= 0.03
+    assert result.ok
+
+
+def test_bounds_equal_quoted_figures(run):
+    _, result = run
+    for row in result.rows:
+        typ = row["controller"]
+        if typ == "proposed":
+            continue
+        assert round(row["t_max"], paper.BOUND_DECIMALS[typ]) == paper.BOUND[typ], typ
+
+
+def test_claim_verdicts(run):
+    config, result = run
+    new = {r["id"]: r["holds"] for r in read_csv(result.run_dir / "claims.csv")}
+    old = {r["id"]: r["holds"] for r in read_csv(ROOT / "results" / config / "claims.csv")}
+    assert new == old
+
+
+def test_figures_written(run):
+    _, result = run
+    for n in (3, 4, 5, 6):
+        assert list((result.run_dir / "figures").glob(f"fig{n}_*.png")), n
+
+
+def test_readme_tables_are_rendered_from_results():
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        import readme_tables
+    finally:
+        sys.path.pop(0)
+    text = (ROOT / "README.md").read_text()
+    assert "<!-- table2:sip_compare -->" in text and "<!-- table3:sip_compare_exact -->" in text
+    assert readme_tables.update(text) == text, "run python tools/readme_tables.py"
+
+
+def test_readme_prose_numbers_come_from_results():
+    """The numbers the README quotes in its text are those of the committed results."""
+    readme = (ROOT / "README.md").read_text()
+    readings = {(r["derivative_term"], r["threshold"], r["mode"]): float(r["convergence_time"])
+                for r in read_csv(ROOT / "results/sip_compare/readings.csv")}
+    assert f"{readings[('printed', '0.01', 'first_entry')]:.3f} s" in readme
+    assert f"{readings[('exact', '0.01', 'first_entry')]:.3f} s" in readme
+    t3 = {r["type"]: r for r in read_csv(ROOT / "results/sip_compare/table3.csv")}
+    assert f"ours are {float(t3['polyakov']['tv_ratio']):.0f} and " \
+           f"{float(t3['zuo']['tv_ratio']):.0f} at 1 ms" in readme
+    rep = (ROOT / "results/sip_compare/REPRODUCTION.md").read_text()
+    for phrase in ("already has TV 196.", "reaches 131.62 at t = 6.8", "is 23 times smaller",
+                   "gives 4.8893 s and the consistent reading", "4.8520 s",
+                   "exceeds h = 0.1 on 95."):
+        assert phrase in rep, phrase
