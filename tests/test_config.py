@@ -27,30 +27,30 @@ def test_defaults_and_fractions(tmp_path):
 def test_range_error_names_theorem_field_and_line(tmp_path):
     text = SHORT.replace("label: proposed", "label: proposed\n    m2: 0.4")
     lines = _err(tmp_path, text)
-    assert lines[1].endswith("x.yaml:9:9 controllers[0].m2 = 0.4: "
+    assert lines[0].endswith("x.yaml:9:9 controllers[0].m2 = 0.4: "
                              "must satisfy 1/2 < m2 < 1 (Theorem 2)")
 
 
 def test_unknown_key_points_at_the_key(tmp_path):
     lines = _err(tmp_path, SHORT.replace("label: proposed", "label: proposed\n    alpah1: 2"))
-    assert "x.yaml:9:5 controllers[0].alpah1: unknown field" in lines[1]
+    assert "x.yaml:9:5 controllers[0].alpah1: unknown field" in lines[0]
 
 
 def test_wrong_type(tmp_path):
     lines = _err(tmp_path, SHORT.replace("t_final: 0.5", "t_final: soon"))
-    assert "simulation.t_final = 'soon'" in lines[1] and "x.yaml:9:34 " in lines[1]
+    assert "simulation.t_final = 'soon'" in lines[0] and "x.yaml:9:34 " in lines[0]
 
 
 def test_all_errors_reported_at_once(tmp_path):
     text = SHORT.replace("label: proposed", "label: proposed\n    m2: 0.4\n    m1: 0.9")
     lines = _err(tmp_path, text.replace("dt: 0.002", "dt: -1"))
-    assert lines[0].endswith("3 errors in the experiment")
+    assert len(lines) == 4 and lines[-1].startswith("(3 errors in ")
 
 
 def test_unknown_controller_type_suggests(tmp_path):
     lines = _err(tmp_path, SHORT.replace("type: proposed", "type: propsed"))
     assert "controllers[0].type = 'propsed': unknown type 'propsed'; did you mean 'proposed'?" \
-        in lines[1]
+        in lines[0]
 
 
 def test_duplicate_labels(tmp_path):
@@ -58,22 +58,22 @@ def test_duplicate_labels(tmp_path):
     text = text.replace("simulation: {dt: 0.002, t_final: 0.5}\n", "") + \
         "simulation: {dt: 0.002, t_final: 0.5}\n"
     lines = _err(tmp_path, text)
-    assert "labels must be unique" in lines[1]
+    assert "labels must be unique" in lines[0]
 
 
 def test_pendulum_initial_state_outside_region(tmp_path):
     lines = _err(tmp_path, SHORT.replace("x1: 1.0", "x1: 1.6"))
-    assert "initial_state" in lines[1] and "|x1| < pi/2" in lines[1]
+    assert "initial_state" in lines[0] and "|x1| < pi/2" in lines[0]
 
 
 def test_too_few_steps(tmp_path):
     lines = _err(tmp_path, SHORT.replace("dt: 0.002", "dt: 0.1"))
-    assert "at least 10 steps" in lines[1]
+    assert "at least 10 steps" in lines[0]
 
 
 def test_override_is_reported_as_command_line(tmp_path):
     lines = _err(tmp_path, SHORT, ["controllers.0.m2=0.4"])
-    assert lines[1].startswith("command line --set controllers.0.m2=0.4 controllers[0].m2 = 0.4")
+    assert lines[0].startswith("command line --set controllers.0.m2=0.4 controllers[0].m2 = 0.4")
 
 
 def test_override_changes_value_and_source(tmp_path):
@@ -84,10 +84,10 @@ def test_override_changes_value_and_source(tmp_path):
 def test_yaml_syntax_error_shows_line_and_snippet(tmp_path):
     lines = _err(tmp_path, SHORT.replace("initial_state: {x1: 1.0, x2: 0.5}",
                                          "initial_state: {x1: 1.0, x2: 0.5"))
-    assert "YAML syntax error" in lines[0] and ":6:" in lines[0] or ":7:" in lines[0]
+    assert "YAML syntax error" in lines[0] and (":6:" in lines[0] or ":7:" in lines[0])
     assert any("|" in line for line in lines[1:])
 
 
 def test_bad_expression_in_config(tmp_path):
     lines = _err(tmp_path, SHORT.replace('"sin(0.5*pi*t)"', '"__import__(\'os\')"'))
-    assert "reference" in lines[1] and "__import__" in lines[1]
+    assert "reference" in lines[0] and "__import__" in lines[0]

@@ -161,7 +161,7 @@ def _describe(errors: list[dict], data: Any, source: Source) -> list[str]:
 def _line(source: Source, path, value, show_value: bool, msg: str, shown=None) -> str:
     shown = path if shown is None else shown
     where = source.where(path) if path[:1] != ("key",) else _key_where(source, path)
-    val = f" = {_short(value)}" if show_value else ""
+    val = f" = {_short(value)}" if show_value and not isinstance(value, dict | list) else ""
     return f"{where} {format_path(shown)}{val}: {msg}"
 
 
@@ -255,9 +255,9 @@ def validate_data(data: Any, source: Source):
         return model.model_validate(data)
     except ValidationError as exc:
         lines = _describe(exc.errors(include_url=False), data, source)
-        n = len(lines)
-        head = f"{source.name}: {n} error{'s' if n != 1 else ''} in the experiment"
-        raise ConfigError([head, *lines]) from None
+        if len(lines) > 1:
+            lines.append(f"({len(lines)} errors in {source.name})")
+        raise ConfigError(lines) from None
     except RecursionError:
         raise ConfigError(f"{source.name}: the document is nested too deeply") from None
 
@@ -296,7 +296,9 @@ def load_experiment(path: str | Path, overrides: list[str] | tuple = ()):
         raise _yaml_error(name, text, exc) from None
     except RecursionError:
         raise ConfigError(f"{name}: the document is nested too deeply") from None
-    positions = _positions(node) if node is not None else {}
+    if data is None and not overrides:
+        raise ConfigError(f"{name}:1:1 the experiment file is empty")
+    positions = _positions(node) if node is not None else {(): (1, 1)}
     data = copy.deepcopy(data) if data is not None else {}
     applied: dict[Path_, str] = {}
     for item in overrides:

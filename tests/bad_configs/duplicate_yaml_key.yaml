@@ -1,0 +1,12 @@
+name: bad
+plant: {type: inverted_pendulum}
+reference: "sin(0.5*pi*t)"
+disturbance: "sin(10*x1) + cos(x2)"
+initial_state: {x1: 1.0, x2: 0.5}
+controllers:
+  - type: proposed
+    label: proposed
+    h: 0.1
+    h: 0.2
+simulation: {dt: 0.001, t_final: 1}
+# expect: error: tests/bad_configs/duplicate_yaml_key.yaml:10:5 YAML syntax error: found duplicate key 'h'

@@ -1,0 +1,10 @@
+name: bad
+plant: {type: inverted_pendulum, m: -0.1}
+reference: "sin(0.5*pi*t)"
+disturbance: "sin(10*x1) + cos(x2)"
+initial_state: {x1: 1.0, x2: 0.5}
+controllers:
+  - type: proposed
+    label: proposed
+simulation: {dt: 0.001, t_final: 1}
+# expect: error: tests/bad_configs/negative_pendulum_mass.yaml:2:37 plant.m = -0.1: must satisfy 0 < m (physics)

@@ -1,0 +1,10 @@
+name: bad
+plant: {type: inverted_pendulum}
+reference: "sin(0.5*pi*t)"
+disturbance: "sin(10*x1) + cos(x2)"
+initial_state: {x1: 1.0, x2: 0.5
+controllers:
+  - type: proposed
+    label: proposed
+simulation: {dt: 0.001, t_final: 1}
+# expect: error: tests/bad_configs/yaml_syntax.yaml:6:12 YAML syntax error: expected ',' or '}', but got ':'
