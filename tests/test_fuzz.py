@@ -1,0 +1,113 @@
+"""Fuzzing the whole command: mutated configs never produce a traceback.
+
+Invalid input must exit 1 with an ``error:`` message; valid input must exit 0 with every
+output file written (or 1 with a named simulation fault and the failure marked in the tables).
+"""
+
+import copy
+import tempfile
+from pathlib import Path
+
+import yaml
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from ffntsm_cli.cli import app
+
+BASE = {
+    "name": "fuzz",
+    "plant": {"type": "inverted_pendulum", "g": 9.8, "mc": 1.0, "m": 0.1, "l": 0.5},
+    "reference": "sin(0.5*pi*t)",
+    "disturbance": "sin(10*x1) + cos(x2)",
+    "initial_state": {"x1": 1.0, "x2": 0.5},
+    "controllers": [
+        {"type": "proposed", "label": "p", "m1": "9/5", "m2": 0.6, "k": 2, "lambda": 100},
+        {"type": "li", "label": "l"},
+    ],
+    "simulation": {"integrator": "rk4", "dt": 0.01, "t_final": 0.2},
+    "metrics": {"threshold": 0.01, "mode": "first_entry"},
+    "output": {"figures": {}, "timeseries": True},
+}
+
+junk = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**30, 10**30)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.sampled_from(["nan", "inf", "-inf", "1/0", "3/5", "", "é∂ƒ😀", "x" * 5000, "0x10",
+                       "sin(t)", "__import__('os')", "1e309", "rk4", "sign", "proposed"])
+    | st.text(max_size=30),
+    lambda children: st.lists(children, max_size=4)
+    | st.dictionaries(st.text(max_size=8), children, max_size=3),
+    max_leaves=10,
+)
+
+
+def _paths(node, prefix=()):
+    yield prefix
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _paths(v, prefix + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _paths(v, prefix + (i,))
+
+
+@st.composite
+def mutated(draw):
+    data = copy.deepcopy(BASE)
+    for _ in range(draw(st.integers(1, 3))):
+        paths = [p for p in _paths(data) if p]
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent = data
+        for part in path[:-1]:
+            parent = parent[part]
+        action = draw(st.sampled_from(["tweak", "tweak", "tweak", "replace", "delete", "extra",
+                                       "huge", "deep"]))
+        key = path[-1]
+        if action == "tweak":  # a plausible value: often valid, sometimes just out of range
+            parent[key] = draw(st.floats(-0.5, 3.0) | st.sampled_from(["5/9", "7/9", "9/5"]))
+        elif action == "replace":
+            parent[key] = draw(junk)
+        elif action == "delete":
+            del parent[key]
+        elif action == "extra" and isinstance(parent, dict):
+            parent[draw(st.text(min_size=1, max_size=10))] = draw(junk)
+        elif action == "huge":
+            parent[key] = [0.5] * draw(st.integers(100, 5000))
+        elif action == "deep":
+            v = 1.0
+            for _ in range(draw(st.integers(10, 60))):
+                v = [v]
+            parent[key] = v
+    return data
+
+
+@settings(max_examples=1000, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(data=mutated(), raw=st.integers(0, 5).map(lambda v: v == 0),
+       garbage=st.text(max_size=40))
+def test_mutated_configs_never_crash(data, raw, garbage, monkeypatch_steps):
+    runner = CliRunner()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "c.yaml"
+        text = yaml.safe_dump(data, allow_unicode=True, sort_keys=False)
+        if raw:  # broken YAML too
+            text = text[: len(text) // 2] + garbage + text[len(text) // 2:]
+        path.write_text(text, encoding="utf-8")
+        out = Path(tmp) / "run"
+        res = runner.invoke(app, ["run", str(path), "--out", str(out)])
+        assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
+        assert res.exit_code in (0, 1), res.output
+        event(f"exit {res.exit_code}" + (" (run dir)" if out.exists() else ""))
+        assert "Traceback" not in res.output
+        if res.exit_code == 0:
+            for name in ("metrics.csv", "config.resolved.yaml", "manifest.json"):
+                assert (out / name).is_file()
+        else:
+            assert res.stderr.startswith("error: ")
+            if out.exists():  # a simulation fault: the run is complete and marks it
+                assert "failed" in (out / "metrics.csv").read_text()
+            else:
+                assert not list(Path(tmp).glob(".tmp-*"))
