@@ -462,8 +462,10 @@ def theorem1_settling_time(z0, l1: float, l2: float, m1: float, m2: float):
     big = np.log(z[~inside]) * (m1 - 1.0)
     u = np.exp(-big)
     one_minus_u = -np.expm1(-big)
+    outer_max, inner_max = _theorem1_parts(l1, l2, m1, m2)
     outer = np.log1p(l2 * one_minus_u / (l1 + l2 * u)) / (l2 * (m1 - 1.0))
-    out[~inside] = outer + math.log1p(l1 / l2) / (l1 * (1.0 - m2))
+    # for huge |z0| the two roundings of l2/l1 may differ by an ulp: never exceed eq. (7)
+    out[~inside] = np.minimum(outer, outer_max) + inner_max
     return _out(out.reshape(np.shape(z0)) if not scalar else out[0], scalar)
 
 

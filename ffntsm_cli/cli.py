@@ -120,6 +120,11 @@ def list_plugins() -> None:
         _fail(exc)
 
 
+from ffntsm_cli.bound_command import bound as _bound  # noqa: E402
+
+app.command("bound")(_bound)
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

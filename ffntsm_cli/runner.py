@@ -98,6 +98,32 @@ def simulate_all(experiment, plant, reference, disturbance, controllers, progres
     return trajs, failures, timings
 
 
+def simulate_cases(experiment, built, progress=None):
+    """Experiments with ``cases``: every controller on every case's plant.
+
+    Each run is labelled ``<case>.<controller>`` (:func:`ffntsm_cli.config.models.case_run_label`).
+
+    Returns
+    -------
+    (trajectories, failures, timings, controllers) : tuple
+        As :func:`simulate_all`, plus the per-case controller instances carrying those labels.
+    """
+    from ffntsm_cli.config.models import case_plant, case_run_label
+
+    _, reference, disturbance, _ = built
+    trajs, failures, timings, runs = {}, {}, {}, []
+    for case in experiment.cases:
+        plant = registry.create(registry.PLANTS, case_plant(experiment, case))
+        ctrls = [registry.create(registry.CONTROLLERS, c.model_copy(
+            update={"label": case_run_label(case.label, c.label)})) for c in experiment.controllers]
+        t, f, tm = simulate_all(experiment, plant, reference, disturbance, ctrls, progress)
+        trajs.update(t)
+        failures.update(f)
+        timings.update(tm)
+        runs += ctrls
+    return trajs, failures, timings, runs
+
+
 def metric_rows(experiment, controllers, trajs, failures) -> list[dict]:
     """One metrics row per controller (failed ones carry the error and NaN metrics)."""
     m = experiment.metrics
@@ -146,6 +172,10 @@ def write_outputs(tmp: Path, experiment, built, trajs, rows) -> None:
         names = display_names(controllers)
         for kind, fname in experiment.output.figures.items():
             figs.save(figs.build(kind, ok, plant, names), tmp / "figures" / fname)
+    if experiment.paper == "simulation1":
+        from ffntsm_cli.report import sim1
+
+        sim1.write_simulation1(tmp, experiment, trajs)
     if experiment.paper == "simulation2":
         from ffntsm_cli.report import paper
 
@@ -195,8 +225,12 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
         raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
     built = build(experiment)
     start = time.perf_counter()
-    trajs, failures, timings = simulate_all(experiment, *built, progress)
-    controllers = built[3]
+    if experiment.cases:
+        trajs, failures, timings, controllers = simulate_cases(experiment, built, progress)
+        built = (*built[:3], controllers)
+    else:
+        trajs, failures, timings = simulate_all(experiment, *built, progress)
+        controllers = built[3]
     rows = metric_rows(experiment, controllers, trajs, failures)
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = run_dir.parent / f".tmp-{run_dir.name}-{os.getpid()}"

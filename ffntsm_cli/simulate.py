@@ -90,7 +90,8 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
     Parameters
     ----------
     plant : Plant
-        Provides ``fb(x1, x2)`` and ``valid(x1, x2)``.
+        Provides ``fb(x1, x2)`` and ``valid(x1, x2)``; a plant with ``first_order = True``
+        provides ``rate(t, x1)`` instead and is integrated by :func:`_simulate_first_order`.
     controller : Controller
         Provides ``control(ControlInput) -> (u, s)``.
     reference : Reference
@@ -124,6 +125,11 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     if x0.shape[1] != 2:
         raise ValueError(f"x0 must have shape (N, 2), got {x0.shape}")
+    if getattr(plant, "first_order", False):
+        return _simulate_first_order(plant, controller, reference, disturbance, x0, dt=dt,
+                                     t_final=t_final, integrator=integrator,
+                                     control_update=control_update,
+                                     record_every=record_every, progress=progress)
     label = controller.label
     n = int(round(t_final / dt))
     x1, x2 = x0[:, 0].copy(), x0[:, 1].copy()
@@ -196,6 +202,87 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
             x1, x2 = (x1 + dt / 6 * (x2 + 2 * q1 + 2 * q2 + q3),
                       x2 + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4))
         _check(label, plant, t + dt, x1, x2)
+        if progress is not None and k % every == 0:
+            progress(k / n)
+    if progress is not None:
+        progress(1.0)
+    return Trajectory(label=label, t=t_rec, x1d=r[::record_every][:n_rec], dt=dt * record_every,
+                      **rec)
+
+
+def _simulate_first_order(plant, controller, reference, disturbance, x0, *, dt, t_final,
+                          integrator, control_update, record_every, progress) -> Trajectory:
+    """The engine for a first-order plant ``x1' = f(t, x1) + b(t, x1) u + d``.
+
+    Same schemes, checks and outputs as :func:`simulate`, with ``(f, b) = plant.rate(t, x1)``;
+    ``x0[:, 1]`` is ignored. The controller sees ``x2 = f`` (the rate without input and
+    disturbance, known before ``u`` is), and so does ``d(t, x1, x2)``; the recorded ``x2`` is
+    the actual rate ``x1' = f + b u + d`` at the sample instant, and ``e2 = x2 - x1d'``.
+    """
+    label = controller.label
+    n = int(round(t_final / dt))
+    x1 = x0[:, 0].copy()
+
+    def free(t, y):
+        f, b = plant.rate(t, y)
+        if np.any(np.abs(b) < B_MIN):
+            i = int(np.argmax(np.abs(b) < B_MIN))
+            raise SimulationError(label, t, (y[i], f[i]),
+                                  f"input gain b = {b[i]:.3g} vanished (|b| < {B_MIN:g})")
+        return f, b
+
+    def law(t, y, ref):
+        f, b = free(t, y)
+        c = ControlInput(t, y, f, y - ref[0], f - ref[1], ref[0], ref[1], ref[2], f, b)
+        u, s = controller.control(c)
+        return u, s, f, b, c
+
+    def rate(t, y, u):
+        f, b = free(t, y)
+        return f + b * u + disturbance(t, y, f)
+
+    f0, _ = free(0.0, x1)
+    _check(label, plant, 0.0, x1, f0)
+    k_all = np.arange(n + 1)
+    r, dr, ddr = reference(k_all * dt)
+    if control_update == "continuous":
+        rh, drh, ddrh = reference((k_all + 0.5) * dt)
+    n_rec = n // record_every + 1
+    rec = {name: np.empty((n_rec, x1.size)) for name in RECORDED[1:]}
+    t_rec = np.empty(n_rec)
+    every = max(1, n // 100)
+    for k in range(n + 1):
+        t = k * dt
+        u, s, f, b, c = law(t, x1, (r[k], dr[k], ddr[k]))
+        k1 = f + b * u + disturbance(t, x1, f)
+        _check(label, plant, t, x1, k1, u)
+        if k % record_every == 0:
+            j = k // record_every
+            t_rec[j] = t
+            rec["x1"][j], rec["x2"][j] = x1, k1
+            rec["e1"][j], rec["e2"][j] = c.e1, k1 - dr[k]
+            rec["s"][j], rec["u"][j] = s, u
+        if k == n:
+            break
+        h = 0.5 * dt
+        if integrator == "euler":
+            x1 = x1 + dt * k1
+        elif control_update == "sampled":
+            k2 = rate(t + h, x1 + h * k1, u)
+            k3 = rate(t + h, x1 + h * k2, u)
+            k4 = rate(t + dt, x1 + dt * k3, u)
+            x1 = x1 + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        else:  # continuous: u re-evaluated at every stage
+            refh = (rh[k], drh[k], ddrh[k])
+            ref1 = (r[k + 1], dr[k + 1], ddr[k + 1])
+            p1 = x1 + h * k1
+            k2 = rate(t + h, p1, law(t + h, p1, refh)[0])
+            p2 = x1 + h * k2
+            k3 = rate(t + h, p2, law(t + h, p2, refh)[0])
+            p3 = x1 + dt * k3
+            k4 = rate(t + dt, p3, law(t + dt, p3, ref1)[0])
+            x1 = x1 + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        _check(label, plant, t + dt, x1, np.zeros_like(x1))
         if progress is not None and k % every == 0:
             progress(k / n)
     if progress is not None:

@@ -36,13 +36,3 @@ def write(tmp_path: Path, text: str, name: str = "x.yaml") -> Path:
     p.write_text(text)
     return p
 
-
-@pytest.fixture(scope="session")
-def monkeypatch_steps():
-    """Cap the number of steps a fuzzed config may ask for, so that fuzzing stays fast."""
-    from ffntsm_cli.config import models
-
-    old = models.MAX_STEPS
-    models.MAX_STEPS = 5000
-    yield
-    models.MAX_STEPS = old

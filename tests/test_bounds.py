@@ -571,6 +571,15 @@ def test_theorem2_consistent_below_printed(a1, b1, a2, b2, m1, m2, n1, n2):
     assert c.t_max < p.t_max
 
 
+def test_settling_time_never_exceeds_eq7_by_rounding():
+    """Found by hypothesis: at |z0| = 1e6 the closed form rounded one ulp above eq. (7)."""
+    args = (0.19573225346828593, 10.0**0.01, 4.0, 0.5)
+    tmax = B.theorem1_tmax(*args)
+    z = np.array([1e6, 1e12, 1e300])
+    assert np.all(B.theorem1_settling_time(z, *args) <= tmax)
+    assert B.theorem1_settling_time(1e300, *args) == tmax
+
+
 @PROP
 @given(gain, gain, above_one, unit, st.floats(-3, 6), st.floats(0.01, 3))
 def test_settling_time_properties(l1, l2, m1, m2, logz, dlog):

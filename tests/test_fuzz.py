@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from ffntsm_cli.cli import app
+from ffntsm_cli.config import models
 
 BASE = {
     "name": "fuzz",
@@ -88,8 +89,16 @@ def mutated(draw):
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=mutated(), raw=st.integers(0, 5).map(lambda v: v == 0),
        garbage=st.text(max_size=40))
-def test_mutated_configs_never_crash(data, raw, garbage, monkeypatch_steps):
+def test_mutated_configs_never_crash(data, raw, garbage):
     runner = CliRunner()
+    old_cap, models.MAX_STEPS = models.MAX_STEPS, 5000  # fuzzed horizons stay short
+    try:
+        _one(runner, data, raw, garbage)
+    finally:
+        models.MAX_STEPS = old_cap
+
+
+def _one(runner, data, raw, garbage):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "c.yaml"
         text = yaml.safe_dump(data, allow_unicode=True, sort_keys=False)

@@ -8,9 +8,9 @@ installed. :func:`experiment_model` builds the model once per process.
 from __future__ import annotations
 
 from functools import cache
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_serializer, model_validator
 
 from ffntsm_cli import registry
 from ffntsm_cli.errors import ExpressionError
@@ -123,6 +123,64 @@ def _expression(variables):
     return check
 
 
+class Case(Strict):
+    """One case of an experiment with ``cases``: a label and the plant fields it changes.
+
+    The runner runs every controller on every case's plant (the top-level ``plant`` with the
+    case's ``plant`` fields replaced); the runs are labelled ``<case>.<controller>``.
+    """
+
+    label: str = Field(min_length=1, max_length=32, pattern=r"^[A-Za-z0-9_-]+$")
+    note: str = ""
+    plant: dict[str, Any] = Field(default_factory=dict)
+
+
+def case_plant(experiment, case):
+    """The validated plant config of one case (``experiment.plant`` updated by ``case.plant``)."""
+    merged = {**experiment.plant.model_dump(by_alias=True), **case.plant}
+    return registry.config_model(registry.PLANTS, experiment.plant.type).model_validate(merged)
+
+
+def case_run_label(case_label: str, controller_label: str) -> str:
+    """Label of the run of one controller in one case."""
+    return f"{case_label}.{controller_label}"
+
+
+def _case_problems(experiment) -> list[tuple[tuple, str]]:
+    problems, seen = [], set()
+    for i, case in enumerate(experiment.cases or []):
+        if case.label in seen:
+            problems.append((("cases", i, "label"), f"case labels must be unique; "
+                                                   f"{case.label!r} repeats"))
+        seen.add(case.label)
+        if case.plant.get("type", experiment.plant.type) != experiment.plant.type:
+            problems.append((("cases", i, "plant", "type"),
+                             "a case cannot change the plant type"))
+            continue
+        try:
+            plant = registry.create(registry.PLANTS, case_plant(experiment, case))
+        except ValidationError as exc:
+            for err in exc.errors(include_url=False):
+                msg = ("unknown field (not allowed here)" if err["type"] == "extra_forbidden"
+                       else err["msg"].removeprefix("Value error, "))
+                problems.append((("cases", i, "plant", *err["loc"]), msg))
+            continue
+        msg = plant.validate_initial_state(experiment.initial_state.x1,
+                                           experiment.initial_state.x2)
+        if msg:
+            problems.append((("cases", i, "plant"), msg))
+    if experiment.paper == "simulation1":
+        if experiment.plant.type != "sliding_dynamics":
+            problems.append((("plant", "type"),
+                             "paper: simulation1 runs the sliding dynamics (27): "
+                             "the plant type must be sliding_dynamics"))
+        if [c.type for c in experiment.controllers] != ["open_loop"]:
+            problems.append((("controllers",),
+                             "paper: simulation1 runs the sliding dynamics with u = 0: "
+                             "exactly one controller, of type open_loop"))
+    return problems
+
+
 def _union(group: str):
     members = tuple(registry.config_model(group, n) for n in registry.plugins(group))
     if len(members) == 1:
@@ -140,7 +198,8 @@ def experiment_model():
         """One experiment: a plant, signals, an initial state and the controllers to compare.
 
         ``paper`` turns on the comparison with the paper's Simulation 2 (Tables 2-3, claims,
-        REPRODUCTION.md).
+        REPRODUCTION.md) or writes Simulation 1's Figure 2 and table (``simulation1``).
+        ``cases`` (optional) runs the experiment once per plant variant (:class:`Case`).
         """
 
         name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
@@ -150,10 +209,11 @@ def experiment_model():
         disturbance: str = "0"
         initial_state: InitialState
         controllers: list[controller_union] = Field(min_length=1, max_length=64)
+        cases: list[Case] | None = Field(default=None, min_length=1, max_length=64)
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
         metrics: MetricsConfig = Field(default_factory=MetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
-        paper: Literal["simulation2"] | None = None
+        paper: Literal["simulation1", "simulation2"] | None = None
 
         _ref = field_validator("reference")(_expression(("t",)))
         _dist = field_validator("disturbance")(_expression(("t", "x1", "x2")))
@@ -186,8 +246,16 @@ def experiment_model():
                 problems.append((("metrics", "window"),
                                  "must end at or before simulation.t_final = "
                                  f"{self.simulation.t_final:g}"))
+            problems += _case_problems(self)
             if problems:
                 raise FieldErrors(problems)
             return self
+
+        @model_serializer(mode="wrap")
+        def _without_absent_cases(self, handler):
+            data = handler(self)
+            if self.cases is None:  # configs without cases resolve exactly as before
+                data.pop("cases", None)
+            return data
 
     return Experiment

@@ -17,7 +17,8 @@ class Plant:
     """A second-order plant ``x1' = x2, x2' = f(x) + b(x) u + d`` (eq. (3)).
 
     Subclasses set :attr:`Params` and :attr:`valid_region`, and implement :meth:`fb`
-    (and :meth:`valid` when the model is not valid everywhere).
+    (and :meth:`valid` when the model is not valid everywhere). A first-order plant
+    ``x1' = f + b u + d`` sets :attr:`first_order` and implements :meth:`rate` instead.
 
     Parameters
     ----------
@@ -32,6 +33,9 @@ class Plant:
     units: ClassVar[tuple[str, str, str]] = ("", "", "")
     #: Names of (x1, x2) for figure labels.
     state_names: ClassVar[tuple[str, str]] = ("x1", "x2")
+    #: True for a first-order plant ``x1' = f(t, x1) + b(t, x1) u + d``: the engine then
+    #: integrates ``x1`` only, through :meth:`rate`, and records ``x2`` as ``x1'``.
+    first_order: ClassVar[bool] = False
 
     def __init__(self, params: PlantParams):
         self.params = params
@@ -43,6 +47,22 @@ class Plant:
         ----------
         x1, x2 : ndarray
             States.
+
+        Returns
+        -------
+        (f, b) : tuple of ndarray
+        """
+        raise NotImplementedError
+
+    def rate(self, t, x1):
+        """First-order plants only: drift and input gain of ``x1' = f + b u + d``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x1 : ndarray
+            State.
 
         Returns
         -------
