@@ -153,3 +153,17 @@ def test_simulation1_needs_the_sliding_plant_open_loop(tmp_path):
         "{label: a, plant: {m2: 0.3}}", "{label: a}")
     with pytest.raises(ConfigError, match="plant type must be sliding_dynamics"):
         load_experiment(write(tmp_path, text))
+
+
+def test_table_equals_committed_results(sim1):
+    """results/sim1_sensitivity/ (and the README table rendered from it) cannot drift."""
+    from .conftest import ROOT
+    from .test_reproduction import _same
+
+    new = read_csv(sim1.run_dir / "sim1_table.csv")
+    old = read_csv(ROOT / "results" / "sim1_sensitivity" / "sim1_table.csv")
+    assert len(new) == len(old)
+    for a, b in zip(new, old, strict=True):
+        assert list(a) == list(b)
+        for col in a:
+            assert _same(a[col], b[col]), (col, a[col], b[col])

@@ -17,7 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = re.compile(
-    r"(<!-- (table[23]|readings):([A-Za-z0-9_.-]+) -->\n)(.*?)(<!-- /\2:\3 -->)", re.S)
+    r"(<!-- (table[23]|readings|sim1_table):([A-Za-z0-9_.-]+) -->\n)(.*?)(<!-- /\2:\3 -->)", re.S)
 
 
 def _num(text: str, digits: int) -> str:
@@ -36,6 +36,13 @@ def render(kind: str, run: str, root: Path = ROOT) -> str:
         body = [[r["controller"], r["source"], _num(r["convergence_time"], 4),
                  _num(r["paper_convergence_time"], 4), _num(r["difference"], 2),
                  _num(r["t_max"], 4), _num(r["paper_bound"], 4)] for r in rows]
+    elif kind == "sim1_table":
+        head = ["case", "alpha1 = beta1", "m1", "m2", "simulated (s)", "exact to 1e-6 (s)",
+                "exact T(1) (s)", "T_max (7) (s)", "T_max (5) (s)", "same trajectory as"]
+        body = [[r["case"], _num(r["l1"], 3), _num(r["m1"], 3), _num(r["m2"], 3),
+                 _num(r["simulated_settling_time"], 5), _num(r["exact_time_to_threshold"], 5),
+                 _num(r["exact_settling_time"], 5), _num(r["tmax_theorem1"], 4),
+                 _num(r["tmax_lemma1"], 4), r["identical_to"] or "—"] for r in rows]
     elif kind == "readings":
         head = ["derivative term of (33)", "threshold on abs(e1)", "mode", "convergence (s)",
                 "minus paper's 1.32 s", "max abs(e1), second half"]
