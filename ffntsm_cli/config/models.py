@@ -221,11 +221,14 @@ def experiment_model():
         @field_validator("controllers")
         @classmethod
         def _unique_labels(cls, v):
-            seen = set()
-            for c in v:
+            seen, problems = {}, []
+            for i, c in enumerate(v):
                 if c.label in seen:
-                    raise ValueError(f"controller labels must be unique; {c.label!r} repeats")
-                seen.add(c.label)
+                    problems.append(((i, "label"), f"controller labels must be unique; "
+                                                   f"controllers[{seen[c.label]}] has it too"))
+                seen.setdefault(c.label, i)
+            if problems:
+                raise FieldErrors(problems)
             return v
 
         @model_validator(mode="after")
@@ -234,7 +237,7 @@ def experiment_model():
             plant = registry.create(registry.PLANTS, self.plant)
             msg = plant.validate_initial_state(self.initial_state.x1, self.initial_state.x2)
             if msg:
-                problems.append((("initial_state",), msg))
+                problems.append((("initial_state", "x1"), msg))
             if self.metrics.sample_step is not None:
                 ratio = self.metrics.sample_step / self.simulation.dt
                 if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:

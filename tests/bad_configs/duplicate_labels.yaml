@@ -11,4 +11,4 @@ controllers:
   - type: polyakov
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-# expect: error: tests/bad_configs/duplicate_labels.yaml:7:3 controllers: controller labels must be unique; 'proposed' repeats
+# expect: error: tests/bad_configs/duplicate_labels.yaml:12:12 controllers[1].label = 'proposed': controller labels must be unique; controllers[0] has it too

@@ -7,4 +7,4 @@ controllers:
   - type: proposed
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-# expect: error: tests/bad_configs/pendulum_outside_region.yaml:5:16 initial_state: initial state must lie in the valid region |x1| < pi/2
+# expect: error: tests/bad_configs/pendulum_outside_region.yaml:5:21 initial_state.x1 = 1.6: initial state must lie in the valid region |x1| < pi/2
