@@ -56,3 +56,20 @@ def test_sigint_leaves_no_partial_run(tmp_path):
     assert proc.returncode == 130
     assert err.strip().splitlines() == ["interrupted: no run directory was written"]
     assert sorted(os.listdir(tmp_path)) == ["x.yaml"]
+
+
+def test_one_failed_controller_does_not_stop_the_comparison(tmp_path):
+    text = SHORT.replace("x1: 1.0, x2: 0.5", "x1: 1.5, x2: 3.0").replace(
+        "label: proposed", "label: weak\n    k: 0.01\n    alpha2: 0.01\n    beta2: 0.01"
+    ).replace("t_final: 0.5", "t_final: 2.0") + "  - type: li\n    label: li\n"
+    text = text.replace("simulation: {dt: 0.002, t_final: 2.0}\n", "")
+    text += "simulation: {dt: 0.002, t_final: 2.0}\npaper: simulation2\n"
+    result = run_experiment(write(tmp_path, text), out=tmp_path / "r")
+    assert not result.ok and list(result.failures) == ["weak"]
+    assert "li" in result.trajectories
+    metrics = (tmp_path / "r" / "metrics.csv").read_text().splitlines()
+    assert metrics[1].startswith("weak,proposed,user,failed,")
+    assert "left the valid region" in metrics[1]
+    assert metrics[2].startswith("li,li,user,ok,")
+    for name in ("table2.csv", "table3.csv", "claims.csv", "REPRODUCTION.md"):
+        assert (tmp_path / "r" / name).is_file()
