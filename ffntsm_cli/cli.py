@@ -123,6 +123,13 @@ def list_plugins() -> None:
 from ffntsm_cli.bound_command import bound as _bound  # noqa: E402
 
 app.command("bound")(_bound)
+from ffntsm_cli.sweep_command import sweep as _sweep  # noqa: E402
+
+app.command("sweep")(_sweep)
+
+from ffntsm_cli.bench import bench as _bench  # noqa: E402
+
+app.command("bench")(_bench)
 
 
 def main() -> None:

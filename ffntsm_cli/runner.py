@@ -12,6 +12,7 @@ import math
 import os
 import shutil
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -218,11 +219,16 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
     ------
     ConfigError
         Invalid config, or the run directory exists and ``force`` is False.
+    FfntsmError
+        The config has a ``sweep:`` section (:func:`ffntsm_cli.sweep.run_sweep` runs those).
     """
     experiment, _ = load_experiment(config, list(overrides))
+    if experiment.sweep is not None:
+        raise FfntsmError(f"{config}: this experiment has a sweep: section; run it with "
+                          f"`ffntsm sweep {config}` (or remove the section to run the base "
+                          "config once)")
     run_dir = run_dir_for(experiment, out)
-    if run_dir.exists() and not force:
-        raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
+    check_run_dir(run_dir, force)
     built = build(experiment)
     start = time.perf_counter()
     if experiment.cases:
@@ -232,22 +238,56 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
         trajs, failures, timings = simulate_all(experiment, *built, progress)
         controllers = built[3]
     rows = metric_rows(experiment, controllers, trajs, failures)
+    with staged_dir(run_dir) as tmp:
+        write_outputs(tmp, experiment, built, trajs, rows)
+        timings["total"] = round(time.perf_counter() - start, 3)
+        write_manifest(tmp / "manifest.json", config=str(config), overrides=list(overrides),
+                       timings=timings,
+                       status={r["label"]: r["status"] for r in rows})
+    return RunResult(experiment, run_dir, rows, trajs, failures)
+
+
+def check_run_dir(run_dir: Path, force: bool) -> None:
+    """Refuse to replace an existing run directory unless ``force`` is given.
+
+    Raises
+    ------
+    FfntsmError
+        When ``run_dir`` exists and ``force`` is False.
+    """
+    if run_dir.exists() and not force:
+        raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
+
+
+@contextmanager
+def staged_dir(run_dir: Path):
+    """A temporary directory next to ``run_dir``, renamed into place when the block succeeds.
+
+    The block writes its files into the yielded directory. On success it replaces
+    ``run_dir`` (an old run only once the new one is complete); on any exception, including
+    KeyboardInterrupt, the temporary directory is removed and ``run_dir`` is left as it was.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The final directory.
+
+    Yields
+    ------
+    Path
+        The temporary directory.
+    """
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = run_dir.parent / f".tmp-{run_dir.name}-{os.getpid()}"
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
-        write_outputs(tmp, experiment, built, trajs, rows)
-        timings["total"] = round(time.perf_counter() - start, 3)
-        write_manifest(tmp / "manifest.json", config=str(config), overrides=list(overrides),
-                       timings=timings,
-                       status={r["label"]: r["status"] for r in rows})
+        yield tmp
         _replace(tmp, run_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return RunResult(experiment, run_dir, rows, trajs, failures)
 
 
 def _replace(tmp: Path, run_dir: Path) -> None:

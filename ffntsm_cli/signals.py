@@ -7,7 +7,9 @@ operators ``+ - * / **`` and calls of the named math functions in :data:`FUNCTIO
 else (attributes, subscripts, lambdas, comprehensions, keywords, imports, strings) gets
 through. The accepted tree is translated node by node into a sympy expression (sympy's own
 parser is never called on user text), differentiated exactly and compiled with
-``sympy.lambdify`` into vectorised numpy functions.
+``sympy.lambdify`` into vectorised numpy functions. The same printed expression, checked once
+more against a whitelist of what the printer may emit (:func:`kernel_expression`), is what the
+compiled kernels of :mod:`ffntsm_cli.kernels` evaluate on floats.
 """
 
 from __future__ import annotations
@@ -40,6 +42,10 @@ CONSTANTS = ("pi", "e")
 
 _BINOPS = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
 _UNARY = (ast.UAdd, ast.USub)
+#: The names ``sympy.lambdify(modules="numpy")`` prints for :data:`FUNCTIONS` and
+#: :data:`CONSTANTS` (bound to numpy's functions; ``abs`` is ``numpy.absolute``).
+PRINTED_NAMES = ("sin", "cos", "tan", "arcsin", "arccos", "arctan", "sinh", "cosh", "tanh",
+                 "exp", "log", "sqrt", "sign", "abs", "pi", "e")
 
 
 def _refuse(source: str, node: ast.AST | None, what: str) -> ExpressionError:
@@ -210,23 +216,68 @@ class Expression:
 
         return sp.diff(self.sympy, sp.Symbol(var, real=True), order)
 
-    def compile(self, expr=None):
-        """Vectorised numpy function of :attr:`variables` for ``expr`` (default: itself)."""
+    def _lambdify(self, expr=None):
         import sympy as sp
 
         expr = self.sympy if expr is None else expr
         syms = [sp.Symbol(v, real=True) for v in self.variables]
-        fn = sp.lambdify(syms, expr, modules="numpy")
+        return sp.lambdify(syms, expr, modules="numpy")
+
+    def printed(self, expr=None) -> str | None:
+        """The expression as the numpy function of :meth:`compile` evaluates it (Python text
+        over :data:`PRINTED_NAMES` and :attr:`variables`), or None when the printed text is
+        not a plain expression that :func:`kernel_expression` accepts."""
+        import inspect
+
+        try:
+            text = inspect.getsource(self._lambdify(expr))
+        except (OSError, TypeError):  # pragma: no cover - lambdify always registers its source
+            return None
+        body = text.strip().splitlines()
+        if len(body) != 2 or not body[1].strip().startswith("return "):
+            return None
+        return kernel_expression(body[1].strip()[len("return "):], self.variables)
+
+    def compile(self, expr=None):
+        """Vectorised numpy function of :attr:`variables` for ``expr`` (default: itself)."""
+        fn = self._lambdify(expr)
 
         def evaluate(*args):
             out = fn(*args)
             if isinstance(out, np.ndarray) and out.dtype == float and all(
-                    np.shape(a) == out.shape for a in args if np.ndim(a)):
+                    a.shape == out.shape for a in args if isinstance(a, np.ndarray) and a.ndim):
                 return out  # the common case: already an array of the right shape
             shape = np.broadcast(*[np.asarray(a) for a in args]).shape
             return np.broadcast_to(np.asarray(out, dtype=float), shape).astype(float)
 
         return evaluate
+
+
+def kernel_expression(text: str, variables: tuple[str, ...]) -> str | None:
+    """``text`` when it is a plain arithmetic expression over ``variables``, numbers and the
+    :data:`PRINTED_NAMES` (calls with one argument); None otherwise.
+
+    This checks code that sympy generated from an accepted expression (never user text), before
+    the kernel builder writes it into a module.
+    """
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError:
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            if node.id not in (*variables, *PRINTED_NAMES):
+                return None
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.keywords or len(node.args) != 1:
+                return None
+        elif isinstance(node, ast.Constant):
+            if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+                return None
+        elif not isinstance(node, ast.Expression | ast.Load | ast.BinOp | ast.UnaryOp
+                            | ast.operator | ast.unaryop):
+            return None
+    return text
 
 
 class Reference:
@@ -265,3 +316,20 @@ class Disturbance:
     def __call__(self, t, x1, x2):
         """``d`` evaluated elementwise."""
         return self._fn(t, x1, x2)
+
+    def scalar(self):
+        """``d(t, x1, x2)`` as a plain Python function of floats (the printed expression over
+        numpy's functions; no broadcasting wrapper), or None (see :meth:`kernel_source`)."""
+        text = self.kernel_source()
+        if text is None:
+            return None
+        names = {n: getattr(np, {"abs": "absolute", "arcsin": "arcsin"}.get(n, n))
+                 for n in PRINTED_NAMES}
+        return eval(f"lambda t, x1, x2: float({text})", names)  # checked by kernel_expression
+
+    def kernel_source(self) -> str | None:
+        """The printed expression of ``d(t, x1, x2)`` for a compiled kernel, or None (see
+        :meth:`Expression.printed`)."""
+        if not hasattr(self, "_printed"):
+            self._printed = self.expression.printed()
+        return self._printed

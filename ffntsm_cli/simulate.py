@@ -1,11 +1,24 @@
-"""Fixed-step integration of the closed loop, vectorised over a batch of initial states.
+"""Fixed-step integration of the closed loop over a batch of initial states.
 
-The closed loop is ``x1' = x2, x2' = f(x) + b(x) u + d(t, x)`` with ``u`` from a controller.
-With ``control_update = "sampled"`` (sampled-data, the default) ``u`` is computed at each
-sample instant ``t_k = k dt`` and held over ``[t_k, t_k + dt)``; with ``"continuous"`` it is
-re-evaluated at every RK4 stage. Every step is checked: a non-finite state or input, a state
-outside the plant's valid region, or a vanishing input gain stops the run with a
-:class:`~ffntsm_cli.errors.SimulationError` naming the controller, the time and the state.
+The closed loop is ``x1' = x2, x2' = f(x) + b(x) u + d(t, x)`` with ``u`` from a controller (or
+``x1' = f + b u + d`` for a first-order plant; :mod:`ffntsm_cli.steps` explains how one engine
+serves both). With ``control_update = "sampled"`` (sampled-data, the default) ``u`` is computed
+at each sample instant ``t_k = k dt`` and held over ``[t_k, t_k + dt)``; with ``"continuous"``
+it is re-evaluated at every RK4 stage. Every step is checked: a non-finite state or input, a
+state outside the plant's valid region, or a vanishing input gain stops the run with a
+:class:`~ffntsm_cli.errors.SimulationError` naming the controller, the time and the state (or,
+without a record, marks that trajectory failed and goes on with the others).
+
+Two drivers run the same steps (:mod:`ffntsm_cli.steps`, the same law and plant functions):
+
+* the compiled kernel (:mod:`ffntsm_cli.kernels`), one trajectory at a time in machine code,
+  on every core: used when the controller, the plant and the disturbance all have a pure form
+  and numba is installed;
+* the numpy loop, one step at a time over the whole batch: for plugins without a pure form,
+  without numba (``FFNTSM_ENGINE=numpy`` forces it), and for runs so small that loading numba
+  would cost more than it saves (:data:`KERNEL_MIN_WORK`).
+
+Both give the same numbers to rounding (``tests/test_kernels.py``).
 """
 
 from __future__ import annotations
@@ -14,15 +27,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ffntsm_cli import steps
 from ffntsm_cli.controllers.base import ControlInput
-from ffntsm_cli.errors import SimulationError
+from ffntsm_cli.errors import FfntsmError, SimulationError
+from ffntsm_cli.steps import (
+    ABORTED,
+    B_MIN,
+    BLOWUP,
+    GAIN_VANISHED,
+    OK,
+    fault_code,
+    fault_reason,
+    scheme_code,
+    summary_start,
+    summary_update,
+)
 
-#: ``|b|`` below this is treated as a loss of control authority.
-B_MIN = 1e-9
-#: States beyond this magnitude are reported as a blow-up.
-BLOWUP = 1e12
+__all__ = ["B_MIN", "BLOWUP", "RECORDED", "Summary", "Trajectory", "simulate"]
 
 RECORDED = ("t", "x1", "x2", "e1", "e2", "s", "u")
+#: ``auto`` runs the numpy loop below this much work (trajectory-steps, weighted for batches;
+#: see :func:`_work`): about 0.3 s of numpy, what loading numba and a cached kernel costs.
+KERNEL_MIN_WORK = 2000
+ENGINES = ("auto", "kernel", "numpy")
 
 
 @dataclass
@@ -40,6 +67,8 @@ class Trajectory:
         Reference at the recorded times (1-D).
     dt : float
         Spacing of the recorded samples.
+    info : dict
+        ``engine`` (``"kernel"`` or ``"numpy"``) and, for numpy, ``engine_note`` (why).
     """
 
     label: str
@@ -60,44 +89,95 @@ class Trajectory:
         return v if v.ndim == 1 else v[:, i]
 
 
-def _check(label, plant, t, x1, x2, u=None):
-    """Raise SimulationError at the first faulty trajectory of the batch."""
-    finite = np.isfinite(x1) & np.isfinite(x2)
-    if u is not None:
-        finite &= np.isfinite(u)
-    big = (np.abs(x1) > BLOWUP) | (np.abs(x2) > BLOWUP)
-    inside = plant.valid(x1, x2)
-    bad = ~finite | big | ~inside
-    if not bad.any():
-        return
-    i = int(np.argmax(bad))
-    if not finite[i]:
-        what = "non-finite control input (NaN/Inf)" if u is not None and np.isfinite(
-            x1[i]) and np.isfinite(x2[i]) else "state became NaN/Inf"
-    elif big[i]:
-        what = f"state blew up (|x| > {BLOWUP:g})"
-    else:
-        what = f"state left the valid region {plant.valid_region}"
-    raise SimulationError(label, t, (x1[i], x2[i]), what + (f" (trajectory {i})" if x1.size > 1
-                                                             else ""))
+@dataclass
+class Summary:
+    """Per-trajectory results of a run without a record (``simulate(..., record=False)``).
+
+    The metrics are those of :func:`ffntsm_cli.metrics.compute_metrics` on the record the run
+    would have made (same ``record_every``, ``threshold``, ``sample_step`` and ``window``),
+    accumulated while running; they are NaN for a failed trajectory.
+
+    Attributes
+    ----------
+    label : str
+        Controller label.
+    x1, x2 : ndarray, shape (N,)
+        Last recorded state (for a failed trajectory: the faulty state).
+    first_entry_time, last_exit_time : ndarray
+        Convergence times of ``|e1|`` into ``threshold`` (NaN when never / not at the end).
+    tv, effort_l2_samples, effort_l2_integral, max_abs_u : ndarray
+        TV (41) and effort of ``u`` on the selected samples; ``max |u|`` over all samples.
+    status : ndarray of int
+        0 when the trajectory ran to the end, else a fault code of :mod:`ffntsm_cli.steps`.
+    fault_time : ndarray
+        When it failed (NaN when it did not).
+    reasons : list of str
+        ``"ok"`` or what went wrong, worded as :class:`SimulationError`.
+    threshold : float
+        The band used.
+    info : dict
+        As :attr:`Trajectory.info`.
+    """
+
+    label: str
+    x1: np.ndarray
+    x2: np.ndarray
+    first_entry_time: np.ndarray
+    last_exit_time: np.ndarray
+    tv: np.ndarray
+    effort_l2_samples: np.ndarray
+    effort_l2_integral: np.ndarray
+    max_abs_u: np.ndarray
+    status: np.ndarray
+    fault_time: np.ndarray
+    reasons: list
+    threshold: float
+    info: dict = field(default_factory=dict)
+
+    METRICS = ("first_entry_time", "last_exit_time", "tv", "effort_l2_samples",
+               "effort_l2_integral", "max_abs_u")
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Boolean mask of the trajectories that ran to the end."""
+        return self.status == OK
+
+    def error(self, i: int) -> SimulationError | None:
+        """Trajectory ``i``'s fault as a :class:`SimulationError` (None when it ran to the end)."""
+        if self.status[i] == OK:
+            return None
+        return SimulationError(self.label, self.fault_time[i], (self.x1[i], self.x2[i]),
+                               self.reasons[i])
+
+    def row(self, i: int) -> dict:
+        """Trajectory ``i`` as a flat dict (final state, metrics, status, fault time, reason)."""
+        out = {"x1": float(self.x1[i]), "x2": float(self.x2[i])}
+        out.update({m: float(getattr(self, m)[i]) for m in self.METRICS})
+        out.update({"status": "ok" if self.status[i] == OK else "failed",
+                    "fault_time": float(self.fault_time[i]), "reason": self.reasons[i]})
+        return out
 
 
 def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_final: float,
              integrator: str = "rk4", control_update: str = "sampled",
-             record_every: int = 1, progress=None) -> Trajectory:
+             record_every: int = 1, progress=None, record: bool = True,
+             threshold: float = 0.01, sample_step: float | None = None,
+             window: tuple[float, float] | None = None, engine: str = "auto",
+             threads: int | None = None):
     """Integrate the closed loop from a batch of initial states.
 
     Parameters
     ----------
     plant : Plant
-        Provides ``fb(x1, x2)`` and ``valid(x1, x2)``; a plant with ``first_order = True``
-        provides ``rate(t, x1)`` instead and is integrated by :func:`_simulate_first_order`.
+        Provides ``fb(x1, x2)`` and ``valid(x1, x2)`` (a plant with ``first_order = True``:
+        ``rate(t, x1)``), and :meth:`~ffntsm_cli.plants.base.Plant.kernel` for the kernel.
     controller : Controller
-        Provides ``control(ControlInput) -> (u, s)``.
+        Provides ``control(ControlInput) -> (u, s)`` and, for the kernel, ``kernel()``.
     reference : Reference
         ``x1d(t)`` with exact derivatives.
     disturbance : callable
-        ``d(t, x1, x2)``, vectorised.
+        ``d(t, x1, x2)``, vectorised (a :class:`~ffntsm_cli.signals.Disturbance` also gives the
+        kernel its printed expression).
     x0 : array_like, shape (2,) or (N, 2)
         Initial states.
     dt : float
@@ -112,180 +192,281 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
         Decimation of the recorded samples.
     progress : callable, optional
         Called as ``progress(fraction)`` now and then.
+    record : bool
+        True: return the full record (a :class:`Trajectory`), raising at the first fault.
+        False: keep only per-trajectory summaries (a :class:`Summary`): memory does not grow
+        with ``N x steps``, and a fault fails that trajectory only.
+    threshold : float
+        Summary mode: band of the convergence times on ``|e1|``.
+    sample_step, window : optional
+        Summary mode: the samples TV and effort are computed on
+        (:func:`ffntsm_cli.metrics.sample_indices`).
+    engine : {"auto", "kernel", "numpy"}
+        ``auto``: the compiled kernel when every piece has one, numba is installed and the run
+        is not tiny (:data:`KERNEL_MIN_WORK`), else the numpy loop; ``kernel``: the kernel or
+        an error saying why not; ``numpy``: the numpy loop.
+    threads : int, optional
+        Worker threads of the kernel (default: the usable cores, ``$FFNTSM_THREADS``).
 
     Returns
     -------
-    Trajectory
+    Trajectory or Summary
 
     Raises
     ------
     SimulationError
-        On NaN/Inf, blow-up, leaving the valid region or ``|b| < B_MIN``.
+        With a record: on NaN/Inf, blow-up, leaving the valid region or ``|b| < B_MIN``, at the
+        earliest fault of the batch.
     """
+    # (integrators other than the fixed-step ones dispatch here)
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     if x0.shape[1] != 2:
         raise ValueError(f"x0 must have shape (N, 2), got {x0.shape}")
-    if getattr(plant, "first_order", False):
-        return _simulate_first_order(plant, controller, reference, disturbance, x0, dt=dt,
-                                     t_final=t_final, integrator=integrator,
-                                     control_update=control_update,
-                                     record_every=record_every, progress=progress)
-    label = controller.label
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; use one of {', '.join(ENGINES)}")
+    scheme = scheme_code(integrator, control_update)
     n = int(round(t_final / dt))
-    x1, x2 = x0[:, 0].copy(), x0[:, 1].copy()
-    _check(label, plant, 0.0, x1, x2)
+    every = max(1, int(record_every))
+    n_rec = n // every + 1
+    t_rec = np.arange(0, n + 1, every) * dt
 
     # the reference and its derivatives on every time the loop will need
-    k_all = np.arange(n + 1)
-    r, dr, ddr = reference(k_all * dt)
-    if control_update == "continuous":
-        rh, drh, ddrh = reference((k_all + 0.5) * dt)
+    ref = _reference_grid(reference, n, dt, 0.0)
+    ref_half = ref
+    if scheme == steps.RK4_CONTINUOUS:
+        ref_half = _reference_grid(reference, n, dt, 0.5)
+    selection = _selection(t_rec, dt * every, sample_step, window)
 
-    n_rec = n // record_every + 1
-    rec = {name: np.empty((n_rec, x1.size)) for name in RECORDED[1:]}
-    t_rec = np.empty(n_rec)
+    module, note = None, "engine: numpy requested"
+    if engine != "numpy":
+        module, note = _kernel_for(plant, controller, disturbance, x0.shape[0], n, engine)
+        if module is None and engine == "kernel":
+            raise FfntsmError(f"controller '{controller.label}': no compiled kernel: {note}")
+    info = {"engine": "kernel"} if module is not None else {"engine": "numpy",
+                                                            "engine_note": note}
+    # trajectory-major: each trajectory's samples together (threads write disjoint lines)
+    rec = np.empty((x0.shape[0], 6, n_rec)) if record else np.zeros((1, 6, 1))
+    if module is not None:
+        from ffntsm_cli import kernels
 
-    def law(t, y1, y2, ref):
-        f, b = plant.fb(y1, y2)
-        if np.any(np.abs(b) < B_MIN):
-            i = int(np.argmax(np.abs(b) < B_MIN))
-            raise SimulationError(label, t, (y1[i], y2[i]),
-                                  f"input gain b = {b[i]:.3g} vanished (|b| < {B_MIN:g})")
-        c = ControlInput(t, y1, y2, y1 - ref[0], y2 - ref[1], ref[0], ref[1], ref[2], f, b)
-        u, s = controller.control(c)
-        return u, s, f, b, c
-
-    def accel(t, y1, y2, u):
-        f, b = plant.fb(y1, y2)
-        return f + b * u + disturbance(t, y1, y2)
-
-    every = max(1, n // 100)
-    for k in range(n + 1):
-        t = k * dt
-        u, s, f, b, c = law(t, x1, x2, (r[k], dr[k], ddr[k]))
-        _check(label, plant, t, x1, x2, u)
-        if k % record_every == 0:
-            j = k // record_every
-            t_rec[j] = t
-            rec["x1"][j], rec["x2"][j] = x1, x2
-            rec["e1"][j], rec["e2"][j] = c.e1, c.e2
-            rec["s"][j], rec["u"][j] = s, u
-        if k == n:
-            break
-        if integrator == "euler":
-            a1 = f + b * u + disturbance(t, x1, x2)
-            x1, x2 = x1 + dt * x2, x2 + dt * a1
-        elif control_update == "sampled":
-            h = 0.5 * dt
-            th = t + h
-            a1 = f + b * u + disturbance(t, x1, x2)
-            p1, q1 = x1 + h * x2, x2 + h * a1
-            a2 = accel(th, p1, q1, u)
-            p2, q2 = x1 + h * q1, x2 + h * a2
-            a3 = accel(th, p2, q2, u)
-            p3, q3 = x1 + dt * q2, x2 + dt * a3
-            a4 = accel(t + dt, p3, q3, u)
-            x1, x2 = (x1 + dt / 6 * (x2 + 2 * q1 + 2 * q2 + q3),
-                      x2 + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4))
-        else:  # continuous: u re-evaluated at every stage
-            h = 0.5 * dt
-            th = t + h
-            refh = (rh[k], drh[k], ddrh[k])
-            ref1 = (r[k + 1], dr[k + 1], ddr[k + 1])
-            a1 = f + b * u + disturbance(t, x1, x2)
-            p1, q1 = x1 + h * x2, x2 + h * a1
-            a2 = accel(th, p1, q1, law(th, p1, q1, refh)[0])
-            p2, q2 = x1 + h * q1, x2 + h * a2
-            a3 = accel(th, p2, q2, law(th, p2, q2, refh)[0])
-            p3, q3 = x1 + dt * q2, x2 + dt * a3
-            a4 = accel(t + dt, p3, q3, law(t + dt, p3, q3, ref1)[0])
-            x1, x2 = (x1 + dt / 6 * (x2 + 2 * q1 + 2 * q2 + q3),
-                      x2 + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4))
-        _check(label, plant, t + dt, x1, x2)
-        if progress is not None and k % every == 0:
-            progress(k / n)
+        out = kernels.execute(module, controller.kernel().params, plant.kernel().params, x0,
+                              ref, ref_half, dt, n, scheme, every, record, rec, threshold,
+                              selection, n_threads=threads, progress=progress)
+    else:
+        out = _run_numpy(plant, controller, disturbance, x0, ref, ref_half, dt, n, scheme,
+                         every, record, rec, threshold, selection, progress)
     if progress is not None:
         progress(1.0)
-    return Trajectory(label=label, t=t_rec, x1d=r[::record_every][:n_rec], dt=dt * record_every,
-                      **rec)
+    if not record:
+        step = dt * every if sample_step is None else sample_step
+        return _summary(controller.label, plant, out, threshold, step, info)
+    status = out[:, _col("status")]
+    if np.any(status != OK):
+        raise _first_error(controller.label, plant, out)
+    names = {name: rec[:, c, :].T for c, name in enumerate(RECORDED[1:])}
+    return Trajectory(label=controller.label, t=t_rec, x1d=ref[0][::every][:n_rec].copy(),
+                      dt=dt * every, info=info, **names)
 
 
-def _simulate_first_order(plant, controller, reference, disturbance, x0, *, dt, t_final,
-                          integrator, control_update, record_every, progress) -> Trajectory:
-    """The engine for a first-order plant ``x1' = f(t, x1) + b(t, x1) u + d``.
+_GRIDS: dict = {}
 
-    Same schemes, checks and outputs as :func:`simulate`, with ``(f, b) = plant.rate(t, x1)``;
-    ``x0[:, 1]`` is ignored. The controller sees ``x2 = f`` (the rate without input and
-    disturbance, known before ``u`` is), and so does ``d(t, x1, x2)``; the recorded ``x2`` is
-    the actual rate ``x1' = f + b u + d`` at the sample instant, and ``e2 = x2 - x1d'``.
+
+def _reference_grid(reference, n, dt, offset):
+    """``reference((k + offset) dt)`` for ``k = 0..n`` as read-only float arrays, remembered
+    for the last few grids (the controllers of one experiment share them)."""
+    key = (id(reference), n, dt, offset)
+    hit = _GRIDS.get(key)
+    if hit is not None and hit[0] is reference:
+        return hit[1]
+    grid = tuple(np.array(np.broadcast_to(v, (n + 1,)), dtype=float)
+                 for v in reference((np.arange(n + 1) + offset) * dt))
+    for v in grid:
+        v.setflags(write=False)
+    if n > 1_000_000:  # not worth keeping hundreds of MB alive
+        return grid
+    if len(_GRIDS) >= 8:
+        _GRIDS.pop(next(iter(_GRIDS)))
+    _GRIDS[key] = (reference, grid)
+    return grid
+
+
+def _work(n_traj: int, n: int) -> float:
+    """Trajectory-steps as the numpy loop feels them: its cost per step is a fixed overhead
+    plus a small share per trajectory (about 400 trajectories double it)."""
+    return (n + 1) * (1.0 + n_traj / 400.0)
+
+
+def _kernel_for(plant, controller, disturbance, n_traj, n, engine):
+    """The kernel module for this run, or ``(None, why not)``."""
+    from ffntsm_cli import jit
+
+    if engine == "auto" and _work(n_traj, n) < KERNEL_MIN_WORK:
+        return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
+    if not jit.numba_available():
+        return None, "numba is not installed (or FFNTSM_ENGINE=numpy)"
+    ck = controller.kernel() if hasattr(controller, "kernel") else None
+    pk = plant.kernel() if hasattr(plant, "kernel") else None
+    src = disturbance.kernel_source() if hasattr(disturbance, "kernel_source") else None
+    if ck is None:
+        return None, f"controller {type(controller).__name__} has no pure law (kernel())"
+    if pk is None:
+        return None, f"plant {type(plant).__name__} has no pure terms (kernel())"
+    if src is None:
+        return None, "the disturbance has no printable expression"
+    from ffntsm_cli import kernels
+
+    return kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, src, ck.params, pk.params)
+
+
+def _selection(t_rec, dt_rec, sample_step, window):
+    """``(j_lo, j_hi, stride)`` of the samples :func:`ffntsm_cli.metrics.sample_indices` picks."""
+    from ffntsm_cli.metrics import sample_indices
+
+    idx = sample_indices(t_rec, dt_rec, sample_step, window)
+    if idx.size == 0:
+        return 1, 0, 1
+    stride = int(idx[1] - idx[0]) if idx.size > 1 else 1
+    return int(idx[0]), int(idx[-1]), stride
+
+
+def _col(name: str) -> int:
+    from ffntsm_cli.kernels import OUT_FIELDS
+
+    return OUT_FIELDS.index(name)
+
+
+def _reason(code, plant, b, i, batch) -> str:
+    what = fault_reason(code, getattr(plant, "valid_region", "all of R^2"), b)
+    return what + (f" (trajectory {i})" if batch > 1 else "")
+
+
+def _first_error(label, plant, out) -> SimulationError | KeyboardInterrupt:
+    """The earliest fault of the batch (lowest index on a tie) as an exception."""
+    status, t = out[:, _col("status")], out[:, _col("fault_t")]
+    bad = np.flatnonzero(status != OK)
+    i = int(bad[np.lexsort((bad, t[bad]))[0]])
+    if status[i] == ABORTED:
+        return KeyboardInterrupt()
+    return SimulationError(label, t[i], (out[i, _col("fault_x1")], out[i, _col("fault_x2")]),
+                           _reason(status[i], plant, out[i, _col("fault_b")], i, len(out)))
+
+
+def _summary(label, plant, out, threshold, step, info) -> Summary:
+    c = {name: out[:, _col(name)] for name in ("first_entry", "last_exit", "out_now",
+                                                "out_ever", "tv", "sq", "sq_before",
+                                                "max_abs_u", "status", "fault_t")}
+    status = c["status"].astype(int)
+    failed = status != OK
+    nan = np.where(failed, np.nan, 1.0)
+    last = np.where(c["out_ever"] == 0.0, 0.0, np.where(c["out_now"] != 0.0, np.nan,
+                                                         c["last_exit"]))
+    x1 = np.where(failed, out[:, _col("fault_x1")], out[:, _col("x1")])
+    x2 = np.where(failed, out[:, _col("fault_x2")], out[:, _col("x2")])
+    reasons = ["ok" if s == OK else _reason(s, plant, out[i, _col("fault_b")], i, 1)
+               for i, s in enumerate(status)]
+    if np.any(status == ABORTED):
+        raise KeyboardInterrupt
+    return Summary(
+        label=label, x1=x1, x2=x2,
+        first_entry_time=np.where(c["first_entry"] < 0.0, np.nan, c["first_entry"]) * nan,
+        last_exit_time=last * nan, tv=c["tv"] * nan,
+        effort_l2_samples=np.sqrt(c["sq"]) * nan,
+        effort_l2_integral=np.sqrt(c["sq_before"] * step) * nan,
+        max_abs_u=c["max_abs_u"] * nan, status=status,
+        fault_time=np.where(failed, c["fault_t"], np.nan), reasons=reasons,
+        threshold=threshold, info=info)
+
+
+def _run_numpy(plant, controller, disturbance, x0, ref, ref_half, dt, n, scheme, every, record,
+               rec, threshold, selection, progress):
+    """The numpy driver: :mod:`ffntsm_cli.steps` on arrays over the whole batch, step by step.
+
+    Fills ``rec`` (record mode) and returns the same per-trajectory matrix as the kernel
+    (:data:`ffntsm_cli.kernels.OUT_FIELDS`). With a record, the first fault raises at once.
     """
+    from ffntsm_cli.kernels import OUT_FIELDS
+
     label = controller.label
-    n = int(round(t_final / dt))
-    x1 = x0[:, 0].copy()
+    first_order = bool(getattr(plant, "first_order", False))
+    n_traj = x0.shape[0]
+    out = np.full((n_traj, len(OUT_FIELDS)), np.nan)
+    status = np.zeros(n_traj)
+    col = {name: OUT_FIELDS.index(name) for name in OUT_FIELDS}
 
-    def free(t, y):
-        f, b = plant.rate(t, y)
-        if np.any(np.abs(b) < B_MIN):
-            i = int(np.argmax(np.abs(b) < B_MIN))
-            raise SimulationError(label, t, (y[i], f[i]),
-                                  f"input gain b = {b[i]:.3g} vanished (|b| < {B_MIN:g})")
-        return f, b
+    def terms(q, t, y1, y2):
+        return plant.rate(t, y1) if first_order else plant.fb(y1, y2)
 
-    def law(t, y, ref):
-        f, b = free(t, y)
-        c = ControlInput(t, y, f, y - ref[0], f - ref[1], ref[0], ref[1], ref[2], f, b)
-        u, s = controller.control(c)
-        return u, s, f, b, c
+    def law(p, *signals):
+        return controller.control(ControlInput(*signals))
 
-    def rate(t, y, u):
-        f, b = free(t, y)
-        return f + b * u + disturbance(t, y, f)
+    def flag(code, t, y1, y2, b=np.nan):
+        """Record the faults ``code != 0`` (raise the first one in record mode)."""
+        new = (np.asarray(code) != OK) & (status == OK)
+        if not new.any():
+            return
+        y1, y2, b = (np.broadcast_to(np.asarray(v, dtype=float), (n_traj,)) for v in (y1, y2, b))
+        code = np.broadcast_to(np.asarray(code, dtype=float), (n_traj,))
+        if record:
+            i = int(np.argmax(new))
+            raise SimulationError(label, t, (y1[i], y2[i]),
+                                  _reason(code[i], plant, b[i], i, n_traj))
+        status[new] = code[new]
+        out[new, col["fault_t"]] = t
+        out[new, col["fault_x1"]], out[new, col["fault_x2"]] = y1[new], y2[new]
+        out[new, col["fault_b"]] = b[new]
 
-    f0, _ = free(0.0, x1)
-    _check(label, plant, 0.0, x1, f0)
-    k_all = np.arange(n + 1)
-    r, dr, ddr = reference(k_all * dt)
-    if control_update == "continuous":
-        rh, drh, ddrh = reference((k_all + 0.5) * dt)
-    n_rec = n // record_every + 1
-    rec = {name: np.empty((n_rec, x1.size)) for name in RECORDED[1:]}
-    t_rec = np.empty(n_rec)
-    every = max(1, n // 100)
-    for k in range(n + 1):
-        t = k * dt
-        u, s, f, b, c = law(t, x1, (r[k], dr[k], ddr[k]))
-        k1 = f + b * u + disturbance(t, x1, f)
-        _check(label, plant, t, x1, k1, u)
-        if k % record_every == 0:
-            j = k // record_every
-            t_rec[j] = t
-            rec["x1"][j], rec["x2"][j] = x1, k1
-            rec["e1"][j], rec["e2"][j] = c.e1, k1 - dr[k]
-            rec["s"][j], rec["u"][j] = s, u
-        if k == n:
-            break
-        h = 0.5 * dt
-        if integrator == "euler":
-            x1 = x1 + dt * k1
-        elif control_update == "sampled":
-            k2 = rate(t + h, x1 + h * k1, u)
-            k3 = rate(t + h, x1 + h * k2, u)
-            k4 = rate(t + dt, x1 + dt * k3, u)
-            x1 = x1 + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        else:  # continuous: u re-evaluated at every stage
-            refh = (rh[k], drh[k], ddrh[k])
-            ref1 = (r[k + 1], dr[k + 1], ddr[k + 1])
-            p1 = x1 + h * k1
-            k2 = rate(t + h, p1, law(t + h, p1, refh)[0])
-            p2 = x1 + h * k2
-            k3 = rate(t + h, p2, law(t + h, p2, refh)[0])
-            p3 = x1 + dt * k3
-            k4 = rate(t + dt, p3, law(t + dt, p3, ref1)[0])
-            x1 = x1 + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        _check(label, plant, t + dt, x1, np.zeros_like(x1))
-        if progress is not None and k % every == 0:
-            progress(k / n)
-    if progress is not None:
-        progress(1.0)
-    return Trajectory(label=label, t=t_rec, x1d=r[::record_every][:n_rec], dt=dt * record_every,
-                      **rec)
+    def point_at(law, terms, p, q, first_order, t, y1, y2, r, dr, ddr, fault):
+        u, s, f, b, v = steps.point(law, terms, p, q, first_order, t, y1, y2, r, dr, ddr)
+        flag(np.where(np.abs(b) < B_MIN, GAIN_VANISHED, OK), t, y1, v, b)
+        return u, s, f, b, v
+
+    def valid(y1, y2):
+        return np.asarray(plant.valid(y1, y2), dtype=bool)
+
+    y1 = x0[:, 0].copy()
+    y2 = np.zeros(n_traj) if first_order else x0[:, 1].copy()
+    x2_rec = y2
+    r, dr, ddr = ref
+    rh, drh, ddrh = ref_half
+    j_lo, j_hi, stride = selection
+    acc = summary_start(np.zeros(n_traj))
+    nsel = 0
+    report = max(1, n // 100)
+    flag(fault_code(y1, y2, 0.0, valid(y1, y2)), 0.0, y1, y2)
+    # faults are found by the checks, not by numpy's warnings (and without a record, failed
+    # trajectories go on as NaN until the end)
+    with np.errstate(all="ignore"):
+        for k in range(n + 1):
+            t = k * dt
+            u, s, f, b, v = point_at(law, terms, None, None, first_order, t, y1, y2, r[k], dr[k],
+                                     ddr[k], None)
+            g1, g2 = steps.derivative(disturbance, first_order, t, y1, y2, f, b, u)
+            flag(fault_code(y1, g1, u, valid(y1, g1)), t, y1, g1)
+            x2_rec = g1
+            if k % every == 0:
+                j = k // every
+                if record:
+                    for c, v in enumerate((y1, g1, y1 - r[k], g1 - dr[k], s, u)):
+                        rec[:, c, j] = v
+                else:
+                    sel = j_lo <= j <= j_hi and (j - j_lo) % stride == 0
+                    acc = summary_update(acc, j, t, y1 - r[k], u, threshold, sel, nsel == 0)
+                    nsel += sel
+            if k == n:
+                break
+            if scheme == steps.RK4_CONTINUOUS:
+                y1, y2 = steps.advance_continuous(
+                    point_at, law, terms, disturbance, None, None, first_order, t, dt, y1, y2,
+                    g1, g2, rh[k], drh[k], ddrh[k], r[k + 1], dr[k + 1], ddr[k + 1], None)
+            else:
+                y1, y2 = steps.advance_held(terms, disturbance, None, first_order, scheme, t,
+                                            dt, y1, y2, g1, g2, u)
+            flag(fault_code(y1, y2, 0.0, valid(y1, y2)), t + dt, y1, y2)
+            if progress is not None and k % report == 0:
+                progress(k / n)
+    out[:, col["x1"]], out[:, col["x2"]] = y1, x2_rec
+    for c, name in enumerate(steps.SUMMARY_STATE):
+        out[:, col[name]] = np.broadcast_to(acc[c], (n_traj,))
+    out[:, col["status"]] = status
+    return out
+

@@ -45,7 +45,9 @@ def test_failure_while_writing_leaves_nothing(short_config, tmp_path, monkeypatc
 
 
 def test_sigint_leaves_no_partial_run(tmp_path):
-    cfg = write(tmp_path, SHORT.replace("t_final: 0.5", "t_final: 200"))
+    # 2e7 steps: long enough that the compiled kernel is still running when the signal comes
+    cfg = write(tmp_path, SHORT.replace("{dt: 0.002, t_final: 0.5}",
+                                        "{dt: 0.00001, t_final: 200, record_every: 1000}"))
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "ffntsm_cli", "run", str(cfg), "--out",
                              str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -60,3 +60,14 @@ def test_unknown_variable_refused_with_allowed_list():
 def test_too_long_refused():
     with pytest.raises(ExpressionError, match="characters long"):
         check_expression("t+" * 400 + "t", ("t",))
+
+
+def test_kernel_source_is_the_printed_numpy_expression():
+    from ffntsm_cli.signals import Disturbance, kernel_expression
+
+    d = Disturbance("sin(10*x1) + cos(x2)")
+    assert d.kernel_source() == "sin(10*x1) + cos(x2)"
+    assert d.scalar()(0.0, 0.3, 0.2) == pytest.approx(float(d(0.0, 0.3, 0.2)), rel=1e-15)
+    assert Disturbance("asin(x1) + e**t").kernel_source() == "exp(t) + arcsin(x1)"
+    for text in ("__import__('os')", "x1.real", "open(t)", "sin(x1, x2)", "[t]", "'a'"):
+        assert kernel_expression(text, ("t", "x1", "x2")) is None, text

@@ -181,6 +181,34 @@ def _case_problems(experiment) -> list[tuple[tuple, str]]:
     return problems
 
 
+class SweepConfig(Strict):
+    """A sweep over config fields (:mod:`ffntsm_cli.sweep`, ``ffntsm sweep``).
+
+    ``over`` maps a dot path (``controllers.0.alpha1``, ``initial_state.x1``) to its values: a
+    list, a number, or a spec string ``linspace(a, b, n)``, ``logspace(a, b, n)`` (exponents,
+    as numpy), ``uniform(a, b)`` or ``loguniform(a, b)`` (random mode only). ``grid`` runs the
+    product of the axes, ``zip`` pairs equal-length axes, ``random`` draws ``samples`` points
+    with ``numpy.random.default_rng(seed)``. ``metric`` is the metric plotted (a numeric
+    column of ``metrics.csv``).
+    """
+
+    mode: Literal["grid", "zip", "random"] = "grid"
+    samples: int | None = Field(default=None, ge=1)
+    seed: int | None = Field(default=None, ge=0)
+    over: dict[str, Any] = Field(min_length=1)
+    metric: str = "convergence_time"
+    plot: bool = True
+
+    @model_validator(mode="after")
+    def _spec(self):
+        from ffntsm_cli.sweep import spec_problems  # the spec grammar lives with the sweep
+
+        problems = spec_problems(self)
+        if problems:
+            raise FieldErrors(problems)
+        return self
+
+
 def _union(group: str):
     members = tuple(registry.config_model(group, n) for n in registry.plugins(group))
     if len(members) == 1:
@@ -200,6 +228,7 @@ def experiment_model():
         ``paper`` turns on the comparison with the paper's Simulation 2 (Tables 2-3, claims,
         REPRODUCTION.md) or writes Simulation 1's Figure 2 and table (``simulation1``).
         ``cases`` (optional) runs the experiment once per plant variant (:class:`Case`).
+        ``sweep`` (optional) is run by ``ffntsm sweep`` (:class:`SweepConfig`).
         """
 
         name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
@@ -214,6 +243,7 @@ def experiment_model():
         metrics: MetricsConfig = Field(default_factory=MetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
         paper: Literal["simulation1", "simulation2"] | None = None
+        sweep: SweepConfig | None = None
 
         _ref = field_validator("reference")(_expression(("t",)))
         _dist = field_validator("disturbance")(_expression(("t", "x1", "x2")))
@@ -259,6 +289,8 @@ def experiment_model():
             data = handler(self)
             if self.cases is None:  # configs without cases resolve exactly as before
                 data.pop("cases", None)
+            if self.sweep is None:  # and so do configs without a sweep
+                data.pop("sweep", None)
             return data
 
     return Experiment

@@ -2,14 +2,24 @@
 
 A controller plugin is a subclass of :class:`Controller` registered under the entry-point
 group ``ffntsm.controllers``; the entry point's name is the ``type`` used in configs. It
-declares its parameters as a :class:`ControllerParams` model and implements
-:meth:`Controller.control` (vectorised over a batch of states) and, when the theory gives one,
-:meth:`Controller.bound`.
+declares its parameters as a :class:`ControllerParams` model and either
+
+* sets :attr:`Controller.law` to a pure function of a parameter vector and the instant's
+  signals, written in ufunc style (:mod:`ffntsm_cli.jit`), and implements
+  :meth:`Controller.law_params`: :meth:`Controller.control` then evaluates the law on numpy
+  arrays, and the engine compiles the same function into a numba kernel
+  (:meth:`Controller.kernel`); this is what the built-in controllers do; or
+* implements :meth:`Controller.control` itself (vectorised over a batch of states): the engine
+  then runs it on the numpy path.
+
+When the theory gives one, it also implements :meth:`Controller.bound`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -59,6 +69,24 @@ class ControlInput:
     b: np.ndarray
 
 
+@dataclass(frozen=True)
+class ControllerKernel:
+    """A controller's law as the engine compiles it.
+
+    Attributes
+    ----------
+    law : callable
+        ``law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``: pure, ufunc style,
+        marked with :func:`ffntsm_cli.jit.jitable` (and so are the functions it calls). The
+        arguments after ``p`` are the fields of :class:`ControlInput`, in order.
+    params : ndarray of float64
+        The parameter vector ``p`` (flags such as a switching mode are numbers in it).
+    """
+
+    law: Callable
+    params: np.ndarray
+
+
 class Controller:
     """Base class of controller plugins.
 
@@ -71,6 +99,9 @@ class Controller:
     Params: ClassVar[type[ControllerParams]] = ControllerParams
     #: One line for ``ffntsm list``.
     summary: ClassVar[str] = ""
+    #: The pure law (see :class:`ControllerKernel`), as ``staticmethod(fn)``; None for a plugin
+    #: that implements :meth:`control` itself.
+    law: ClassVar[Callable | None] = None
 
     def __init__(self, params: ControllerParams):
         self.params = params
@@ -84,8 +115,27 @@ class Controller:
         """Sliding variable ``s(e1, e2)``."""
         raise NotImplementedError
 
+    def law_params(self) -> np.ndarray:
+        """The parameter vector of :attr:`law` (float64, 1-D), built from :attr:`params`."""
+        raise NotImplementedError
+
+    @cached_property
+    def _law_params(self) -> np.ndarray:
+        v = np.asarray(self.law_params(), dtype=np.float64)
+        v.setflags(write=False)
+        return v
+
+    def kernel(self) -> ControllerKernel | None:
+        """The law and its parameter vector for the compiled engine, or None (numpy path)."""
+        law = type(self).law
+        if law is None:
+            return None
+        return ControllerKernel(law, self._law_params)
+
     def control(self, c: ControlInput):
         """Control input and sliding variable at one instant.
+
+        The default evaluates :attr:`law` on the arrays of ``c``.
 
         Parameters
         ----------
@@ -96,7 +146,11 @@ class Controller:
         -------
         (u, s) : tuple of ndarray
         """
-        raise NotImplementedError
+        law = type(self).law
+        if law is None:
+            raise NotImplementedError
+        return law(self._law_params, c.t, c.x1, c.x2, c.e1, c.e2, c.x1d, c.dx1d, c.ddx1d,
+                   c.f, c.b)
 
     def bound(self):
         """The settling-time bound implied by the parameters (a :class:`ffntsm_cli.bounds.Bound`),

@@ -45,10 +45,12 @@ it does not print): they give ``5.5758 + 0.5 = 6.076`` s, the paper's figure.
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import model_validator
 
-from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
-from ffntsm_cli.core import sig, smooth_sign
+from ffntsm_cli.controllers.base import Controller, ControllerParams
+from ffntsm_cli.core import pw, sig, smooth_sign
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import between, positive
 
 SRC = "Li [33], PEERS.md"
@@ -78,35 +80,49 @@ class LiParams(ControllerParams):
         return self
 
 
+#: Indices into the parameter vector of :func:`li_law`.
+K1, A1, K2, A2, ALPHA, BETA, GAMMA1, GAMMA2, KS, RHO = range(10)
+
+
+@jitable
+def li_surface_terms(p, e1, e2):
+    """Eq. (40): ``(s, sigma, a2/(2 a2 - 1))`` with ``sigma = e2 + k1 sig^{a1}(e1)`` and
+    ``s = sig^{a1}(e1) + (k2 a2/(2a2-1)) sig^{2-1/a2}(sigma)``."""
+    sigma = e2 + p[K1] * sig(e1, p[A1])
+    ratio = p[A2] / (2.0 * p[A2] - 1.0)
+    s = sig(e1, p[A1]) + p[K2] * ratio * sig(sigma, 2.0 - 1.0 / p[A2])
+    return s, sigma, ratio
+
+
+@jitable
+def li_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b):
+    """Eq. (39) as printed, with ``psi = tanh(rho s/2)``: ``(u, s)``."""
+    s, sigma, ratio = li_surface_terms(p, e1, e2)  # eq. (40)
+    phi = sig(sigma, 1.0 / p[A2]) / p[K2] + p[K1] * ratio * sigma
+    bracket = (
+        f - ddx1d
+        + p[K1] * p[A1] * pw(np.abs(e1), p[A1] - 1.0) * (phi / p[K1] + e2)
+        + p[ALPHA] * sig(s, p[GAMMA1]) + p[BETA] * sig(s, p[GAMMA2])
+        + p[KS] * smooth_sign(s, p[RHO])
+    )
+    return -bracket / b, s
+
+
 class Li(Controller):
     """Li's fixed-time controller, eq. (39)-(40) with ``psi = tanh(rho s/2)``."""
 
     Params = LiParams
     summary = "Li [33] fixed-time, eq. (39)-(40), smooth switching tanh (reconstructed gains)"
+    law = staticmethod(li_law)
 
-    def _sigma(self, e1, e2):
-        return e2 + self.params.k1 * sig(e1, self.params.a1)
+    def law_params(self):
+        """``[k1, a1, k2, a2, alpha, beta, gamma1, gamma2, k, rho]``."""
+        p = self.params
+        return [p.k1, p.a1, p.k2, p.a2, p.alpha, p.beta, p.gamma1, p.gamma2, p.k, p.rho]
 
     def surface(self, e1, e2):
         """Eq. (40): ``s = sig^{a1}(e1) + (k2 a2/(2a2-1)) sig^{2-1/a2}(sigma)``."""
-        p = self.params
-        sigma = self._sigma(e1, e2)
-        return sig(e1, p.a1) + p.k2 * p.a2 / (2.0 * p.a2 - 1.0) * sig(sigma, 2.0 - 1.0 / p.a2)
-
-    def control(self, c: ControlInput):
-        """Eq. (39) as printed, with ``psi = tanh(rho s/2)``."""
-        p = self.params
-        sigma = self._sigma(c.e1, c.e2)
-        ratio = p.a2 / (2.0 * p.a2 - 1.0)
-        s = sig(c.e1, p.a1) + p.k2 * ratio * sig(sigma, 2.0 - 1.0 / p.a2)  # eq. (40)
-        phi = sig(sigma, 1.0 / p.a2) / p.k2 + p.k1 * ratio * sigma
-        bracket = (
-            c.f - c.ddx1d
-            + p.k1 * p.a1 * abs(c.e1) ** (p.a1 - 1.0) * (phi / p.k1 + c.e2)
-            + p.alpha * sig(s, p.gamma1) + p.beta * sig(s, p.gamma2)
-            + p.k * smooth_sign(s, p.rho)
-        )
-        return -bracket / c.b, s
+        return li_surface_terms(self._law_params, e1, e2)[0]
 
     def bound(self):
         """PEERS.md's derived bound (the paper quotes 6.076 s)."""

@@ -5,13 +5,19 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import numpy as np
-
-from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
+from ffntsm_cli.controllers.base import Controller, ControllerParams
+from ffntsm_cli.core import full_like
+from ffntsm_cli.jit import jitable
 
 
 class OpenLoopParams(ControllerParams):
     """The open loop has no gains."""
+
+
+@jitable
+def open_loop_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b):
+    """``u = 0``, ``s = e1``."""
+    return full_like(x1, 0.0), e1
 
 
 class OpenLoop(Controller):
@@ -21,11 +27,12 @@ class OpenLoop(Controller):
     summary = "no control (u = 0), for open-loop plants such as sliding_dynamics"
     #: With ``u = 0`` the closed loop is the plant, so the plant's own bound (if any) applies.
     closed_loop_is_plant: ClassVar[bool] = True
+    law = staticmethod(open_loop_law)
+
+    def law_params(self):
+        """No parameters."""
+        return []
 
     def surface(self, e1, e2):
         """``s = e1``."""
         return e1
-
-    def control(self, c: ControlInput):
-        """``u = 0``, ``s = e1``."""
-        return np.zeros_like(c.x1), c.e1

@@ -40,8 +40,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
+from ffntsm_cli.controllers.base import Controller, ControllerParams
 from ffntsm_cli.core import sig
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import positive
 
 SRC = "Polyakov [25], PEERS.md"
@@ -57,28 +58,44 @@ class PolyakovParams(ControllerParams):
     gamma: positive("gamma", f"{SRC}; gamma must exceed sup|d|") = 2.1
 
 
+#: Indices into the parameter vector of :func:`polyakov_law`.
+ALPHA1, BETA1, ALPHA2, BETA2, GAMMA = range(5)
+
+
+@jitable
+def polyakov_surface(p, e1, e2):
+    """Eq. (35), corrected: ``s = e2 + sig^{1/2}(sig^2(e2) + alpha1 e1 + beta1 sig^3(e1))``."""
+    return e2 + sig(sig(e2, 2.0) + p[ALPHA1] * e1 + p[BETA1] * sig(e1, 3.0), 0.5)
+
+
+@jitable
+def polyakov_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b):
+    """Eq. (34), corrected: ``(u, s)``; see the module docstring."""
+    s = polyakov_surface(p, e1, e2)
+    gain = (p[ALPHA1] + 3.0 * p[BETA1] * e1**2 + 2.0 * p[GAMMA]) / 2.0
+    bracket = (
+        f - ddx1d
+        + gain * np.sign(s)
+        + sig(p[ALPHA2] * s + p[BETA2] * sig(s, 3.0), 0.5)
+    )
+    return -bracket / b, s
+
+
 class Polyakov(Controller):
     """Polyakov's fixed-time controller, eq. (34)-(35) with PEERS.md's corrections."""
 
     Params = PolyakovParams
     summary = "Polyakov [25] fixed-time, eq. (34)-(35), sign(s) switching (reconstructed gains)"
+    law = staticmethod(polyakov_law)
+
+    def law_params(self):
+        """``[alpha1, beta1, alpha2, beta2, gamma]``."""
+        p = self.params
+        return [p.alpha1, p.beta1, p.alpha2, p.beta2, p.gamma]
 
     def surface(self, e1, e2):
         """Eq. (35), corrected: ``s = e2 + sig^{1/2}(sig^2(e2) + alpha1 e1 + beta1 sig^3(e1))``."""
-        p = self.params
-        return e2 + sig(sig(e2, 2.0) + p.alpha1 * e1 + p.beta1 * sig(e1, 3.0), 0.5)
-
-    def control(self, c: ControlInput):
-        """Eq. (34), corrected; see the module docstring."""
-        p = self.params
-        s = self.surface(c.e1, c.e2)
-        gain = (p.alpha1 + 3.0 * p.beta1 * c.e1**2 + 2.0 * p.gamma) / 2.0
-        bracket = (
-            c.f - c.ddx1d
-            + gain * np.sign(s)
-            + sig(p.alpha2 * s + p.beta2 * sig(s, 3.0), 0.5)
-        )
-        return -bracket / c.b, s
+        return polyakov_surface(self._law_params, e1, e2)
 
     def bound(self):
         """PEERS.md's derived bound (the paper quotes 8 s)."""

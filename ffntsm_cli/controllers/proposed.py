@@ -17,16 +17,22 @@ Deviations and choices (NOTES.md):
   discontinuous ``sign(s)`` of (18) instead.
 * The saturated term returns ``+-h`` at ``e1 = 0`` (its limit), never NaN.
 * At exactly ``|z| = 1`` the exponents follow ``exponent_at_one`` (``inner``: eq. (8)).
+
+The law is :func:`proposed_law`, a pure function of the parameter vector
+:meth:`Proposed.law_params` (indices below); the numpy engine and the compiled kernel run the
+same function.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 from pydantic import Field
 
-from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
-from ffntsm_cli.core import sat_singular_term, sig, switching, variable_exponents
+from ffntsm_cli.controllers.base import Controller, ControllerParams
+from ffntsm_cli.core import exponents, pw, sat_singular_term, sig, switch
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import between, positive
 
 T2 = "Theorem 2"
@@ -51,34 +57,55 @@ class ProposedParams(ControllerParams):
     exponent_at_one: Literal["inner", "midpoint"] = "inner"
 
 
+#: Indices into the parameter vector of :func:`proposed_law`.
+ALPHA1, BETA1, ALPHA2, BETA2, M1, M2, N1, N2, K, H, LAM, SIGN, EXACT, MIDPOINT = range(14)
+
+
+@jitable
+def proposed_surface_terms(p, e1, e2):
+    """Eq. (32) with (16): ``(s, |e1|, k1, k2)``,
+    ``s = e2 + alpha1 sig^{k1}(e1) + beta1 sig^{k2}(e1)``."""
+    a = np.abs(e1)
+    k1, k2 = exponents(a, p[M1], p[M2], p[MIDPOINT])
+    return e2 + p[ALPHA1] * sig(e1, k1) + p[BETA1] * sig(e1, k2), a, k1, k2
+
+
+@jitable
+def proposed_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b):
+    """Eq. (33) with (17), (19) and (29): ``(u, s)`` (see the module docstring)."""
+    s, a, k1, k2 = proposed_surface_terms(p, e1, e2)  # eq. (32)
+    w = x2  # derivative_term: printed
+    if p[EXACT]:
+        w = e2
+    g1, g2 = exponents(np.abs(s), p[N1], p[N2], p[MIDPOINT])  # eq. (17)
+    bracket = (
+        f - ddx1d
+        + p[ALPHA1] * k1 * pw(a, k1 - 1.0) * w
+        + sat_singular_term(p[BETA1] * k2, a, k2, w, p[H])  # eq. (19)
+        + p[ALPHA2] * sig(s, g1) + p[BETA2] * sig(s, g2)
+        + p[K] * switch(s, p[LAM], p[SIGN])  # eq. (29)
+    )
+    return -bracket / b, s
+
+
 class Proposed(Controller):
     """Fast fixed-time nonsingular terminal sliding-mode control, eq. (32)-(33)."""
 
     Params = ProposedParams
     summary = "proposed FFNTSM, eq. (32)-(33) with smooth switching (29)"
+    law = staticmethod(proposed_law)
+
+    def law_params(self):
+        """``[alpha1, beta1, alpha2, beta2, m1, m2, n1, n2, k, h, lambda, sign, exact,
+        midpoint]`` (the last three are 0/1 flags)."""
+        p = self.params
+        return [p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2, p.k, p.h, p.lam,
+                float(p.switching == "sign"), float(p.derivative_term == "exact"),
+                float(p.exponent_at_one == "midpoint")]
 
     def surface(self, e1, e2):
         """Eq. (32): ``s = e2 + alpha1 sig^{k1}(e1) + beta1 sig^{k2}(e1)``."""
-        p = self.params
-        k1, k2 = variable_exponents(abs(e1), p.m1, p.m2, p.exponent_at_one)
-        return e2 + p.alpha1 * sig(e1, k1) + p.beta1 * sig(e1, k2)
-
-    def control(self, c: ControlInput):
-        """Eq. (33); see the module docstring for the readings."""
-        p = self.params
-        a = abs(c.e1)
-        k1, k2 = variable_exponents(a, p.m1, p.m2, p.exponent_at_one)
-        s = c.e2 + p.alpha1 * sig(c.e1, k1) + p.beta1 * sig(c.e1, k2)  # eq. (32)
-        w = c.x2 if p.derivative_term == "printed" else c.e2
-        g1, g2 = variable_exponents(abs(s), p.n1, p.n2, p.exponent_at_one)  # eq. (17)
-        bracket = (
-            c.f - c.ddx1d
-            + p.alpha1 * k1 * a ** (k1 - 1.0) * w
-            + sat_singular_term(p.beta1 * k2, a, k2, w, p.h)  # eq. (19)
-            + p.alpha2 * sig(s, g1) + p.beta2 * sig(s, g2)
-            + p.k * switching(s, p.lam, p.switching)  # eq. (29)
-        )
-        return -bracket / c.b, s
+        return proposed_surface_terms(self._law_params, e1, e2)[0]
 
     def bound(self):
         """Theorem 2, eq. (20), as printed (the consistent reading is in ``parts``)."""

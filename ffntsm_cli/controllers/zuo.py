@@ -62,8 +62,9 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from ffntsm_cli.controllers.base import ControlInput, Controller, ControllerParams
-from ffntsm_cli.core import sig
+from ffntsm_cli.controllers.base import Controller, ControllerParams
+from ffntsm_cli.core import pw, select, sig, sinc
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import between, positive
 
 SRC = "Zuo [31], PEERS.md"
@@ -100,14 +101,47 @@ class ZuoParams(ControllerParams):
         return self
 
 
+#: Indices into the parameter vector of :func:`zuo_law`.
+ALPHA1, BETA1, M1N1, P1Q1, ALPHA2, BETA2, M2N2, P2Q2, GAMMA, TAU = range(10)
+
+
+@jitable
 def _mu_over_y(y, tau):
     """``mu_tau(y) / y`` of eq. (38) for ``y >= 0``, with its limit ``pi/(2 tau)`` at 0.
 
     ``sin(pi y/(2 tau))/y = (pi/(2 tau)) sinc(y/(2 tau))`` for ``y <= tau``, ``1/y`` above.
     """
     inner = y <= tau
-    outer = 1.0 / np.where(inner, 1.0, y)  # y > tau > 0 where used
-    return np.where(inner, (0.5 * np.pi / tau) * np.sinc(0.5 * y / tau), outer)
+    outer = 1.0 / select(inner, 1.0, y)  # y > tau > 0 where used
+    return select(inner, (0.5 * np.pi / tau) * sinc(0.5 * y / tau), outer)
+
+
+@jitable
+def zuo_surface_terms(p, e1, e2):
+    """Eq. (37): ``(s, 1/k)`` with ``s = e1 + sig^{q1/p1}(k e2)``,
+    ``k = 1/(alpha1 |e1|^c + beta1)``."""
+    inv_k = p[ALPHA1] * pw(np.abs(e1), p[M1N1] - p[P1Q1]) + p[BETA1]  # 1/k(e1)
+    return e1 + sig(e2 * (1.0 / inv_k), 1.0 / p[P1Q1]), inv_k
+
+
+@jitable
+def zuo_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b):
+    """Eq. (36) with (38): ``(u, s)``; see the module docstring for the readings and guards."""
+    r = 1.0 / p[P1Q1]
+    cexp = p[M1N1] - p[P1Q1]
+    s, inv_k = zuo_surface_terms(p, e1, e2)  # eq. (37)
+    k = 1.0 / inv_k
+    y = pw(np.abs(e2), r - 1.0)  # argument of mu_tau, eq. (38)
+    mu_over = _mu_over_y(y, p[TAU])  # mu_tau |e2|^{1-r}, limit at e2 = 0
+    k_neg_r = pw(inv_k, r)  # k^{-r}
+    reach = p[ALPHA2] * sig(s, p[M2N2]) + p[BETA2] * sig(s, p[P2Q2])
+    u = (
+        -(f - ddx1d + p[GAMMA] * np.sign(s))
+        + p[ALPHA1] * cexp * sig(e1, cexp - 1.0) * k * e2**2
+        - k_neg_r * sig(e2, 2.0 - r) / r
+        - k_neg_r * mu_over * reach / r
+    ) / b
+    return u, s
 
 
 class Zuo(Controller):
@@ -115,37 +149,17 @@ class Zuo(Controller):
 
     Params = ZuoParams
     summary = "Zuo [31] nonsingular fixed-time, eq. (36)-(38), sign(s) (reconstructed gains)"
+    law = staticmethod(zuo_law)
 
-    def _inv_k(self, e1):
+    def law_params(self):
+        """``[alpha1, beta1, m1n1, p1q1, alpha2, beta2, m2n2, p2q2, gamma, tau]``."""
         p = self.params
-        return p.alpha1 * np.abs(e1) ** (p.m1n1 - p.p1q1) + p.beta1  # 1/k(e1)
+        return [p.alpha1, p.beta1, p.m1n1, p.p1q1, p.alpha2, p.beta2, p.m2n2, p.p2q2, p.gamma,
+                p.tau]
 
     def surface(self, e1, e2):
         """Eq. (37): ``s = e1 + sig^{q1/p1}(k e2)``, ``k = 1/(alpha1 |e1|^c + beta1)``."""
-        r = 1.0 / self.params.p1q1
-        return e1 + sig(e2 / self._inv_k(e1), r)
-
-    def control(self, c: ControlInput):
-        """Eq. (36) with (38); see the module docstring for the readings and guards."""
-        p = self.params
-        r = 1.0 / p.p1q1
-        cexp = p.m1n1 - p.p1q1
-        inv_k = self._inv_k(c.e1)
-        k = 1.0 / inv_k
-        e2 = c.e2
-        s = c.e1 + sig(e2 * k, r)  # eq. (37)
-        a2 = np.abs(e2)
-        y = a2 ** (r - 1.0)  # argument of mu_tau, eq. (38)
-        mu_over = _mu_over_y(y, p.tau)  # mu_tau |e2|^{1-r}, limit at e2 = 0
-        k_neg_r = inv_k**r  # k^{-r}
-        reach = p.alpha2 * sig(s, p.m2n2) + p.beta2 * sig(s, p.p2q2)
-        u = (
-            -(c.f - c.ddx1d + p.gamma * np.sign(s))
-            + p.alpha1 * cexp * sig(c.e1, cexp - 1.0) * k * e2**2
-            - k_neg_r * sig(e2, 2.0 - r) / r
-            - k_neg_r * mu_over * reach / r
-        ) / c.b
-        return u, s
+        return zuo_surface_terms(self._law_params, e1, e2)[0]
 
     def bound(self):
         """PEERS.md's bound with this controller's ``reaching_lemma`` (the paper quotes 6.142 s)."""

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
+from ffntsm_cli.core import full_like
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.plants.base import Plant, PlantParams
 
 
@@ -11,12 +11,15 @@ class DoubleIntegratorParams(PlantParams):
     """The double integrator has no parameters."""
 
 
+@jitable
+def double_integrator_terms(q, t, x1, x2):
+    """``f = 0``, ``b = 1``."""
+    return full_like(x1, 0.0), full_like(x1, 1.0)
+
+
 class DoubleIntegrator(Plant):
     """``x1' = x2, x2' = u + d``: eq. (3) with ``f = 0`` and ``b = 1``."""
 
     Params = DoubleIntegratorParams
     state_names = ("x1", "x2")
-
-    def fb(self, x1, x2):
-        """``f = 0``, ``b = 1``."""
-        return np.zeros_like(x1), np.ones_like(x1)
+    terms = staticmethod(double_integrator_terms)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import positive
 from ffntsm_cli.plants.base import Plant, PlantParams
 
@@ -18,6 +19,27 @@ class InvertedPendulumParams(PlantParams):
     l: positive("l", "physics") = 0.5
 
 
+#: Indices into the parameter vector of :func:`pendulum_terms`.
+G, MC, M, L = range(4)
+
+
+@jitable
+def pendulum_terms(q, t, x1, x2):
+    """Eq. (30): drift ``f`` and input gain ``b`` (``q = [g, mc, m, l]``)."""
+    c, s = np.cos(x1), np.sin(x1)
+    mt = q[MC] + q[M]
+    den = q[L] * (4.0 / 3.0 - q[M] * c * c / mt)
+    f = (q[G] * s - q[M] * q[L] * x2 * x2 * c * s / mt) / den
+    b = (c / mt) / den
+    return f, b
+
+
+@jitable
+def pendulum_valid(q, x1, x2):
+    """``|x1| < pi/2`` and finite."""
+    return (np.abs(x1) < np.pi / 2) & np.isfinite(x2)
+
+
 class InvertedPendulum(Plant):
     """Single inverted pendulum, eq. (30).
 
@@ -30,17 +52,10 @@ class InvertedPendulum(Plant):
     valid_region = "|x1| < pi/2"
     units = ("rad", "rad/s", "N")
     state_names = ("angle", "angular velocity")
+    terms = staticmethod(pendulum_terms)
+    valid_terms = staticmethod(pendulum_valid)
 
-    def fb(self, x1, x2):
-        """Eq. (30): drift ``f`` and input gain ``b``."""
+    def kernel_params(self):
+        """``[g, mc, m, l]``."""
         p = self.params
-        c, s = np.cos(x1), np.sin(x1)
-        mt = p.mc + p.m
-        den = p.l * (4.0 / 3.0 - p.m * c * c / mt)
-        f = (p.g * s - p.m * p.l * x2 * x2 * c * s / mt) / den
-        b = (c / mt) / den
-        return f, b
-
-    def valid(self, x1, x2):
-        """``|x1| < pi/2`` and finite."""
-        return (np.abs(x1) < np.pi / 2) & np.isfinite(x2)
+        return [p.g, p.mc, p.m, p.l]

@@ -14,7 +14,8 @@ from typing import Literal
 
 import numpy as np
 
-from ffntsm_cli.core import sig, variable_exponents
+from ffntsm_cli.core import exponents, full_like, sig
+from ffntsm_cli.jit import jitable
 from ffntsm_cli.params import between, positive
 from ffntsm_cli.plants.base import Plant, PlantParams
 
@@ -37,6 +38,17 @@ class SlidingDynamicsParams(PlantParams):
     exponent_at_one: Literal["inner", "midpoint"] = "inner"
 
 
+#: Indices into the parameter vector of :func:`sliding_terms`.
+L1, L2, M1, M2, MIDPOINT = range(5)
+
+
+@jitable
+def sliding_terms(q, t, x1, x2):
+    """Eq. (6): ``f = -l1 sig^{k1}(z) - l2 sig^{k2}(z)``, ``b = 1`` (``x2`` is ignored)."""
+    k1, k2 = exponents(np.abs(x1), q[M1], q[M2], q[MIDPOINT])
+    return -q[L1] * sig(x1, k1) - q[L2] * sig(x1, k2), full_like(x1, 1.0)
+
+
 class SlidingDynamics(Plant):
     """System (6) / sliding dynamics (27) as a first-order plant ``z' = f(z) + u + d``."""
 
@@ -44,11 +56,16 @@ class SlidingDynamics(Plant):
     first_order = True
     state_names = ("z", "z'")
 
+    terms = staticmethod(sliding_terms)
+
+    def kernel_params(self):
+        """``[l1, l2, m1, m2, midpoint]`` (the last a 0/1 flag)."""
+        p = self.params
+        return [p.l1, p.l2, p.m1, p.m2, float(p.exponent_at_one == "midpoint")]
+
     def rate(self, t, x1):
         """Eq. (6): ``f = -l1 sig^{k1}(z) - l2 sig^{k2}(z)``, ``b = 1``."""
-        p = self.params
-        k1, k2 = variable_exponents(np.abs(x1), p.m1, p.m2, p.exponent_at_one)
-        return -p.l1 * sig(x1, k1) - p.l2 * sig(x1, k2), np.ones_like(x1)
+        return sliding_terms(self._kernel_params, t, x1, x1)
 
     def bound(self):
         """Theorem 1, eq. (7), for these parameters (a :class:`ffntsm_cli.bounds.Bound`)."""

@@ -1,0 +1,424 @@
+"""``ffntsm bench``: how fast the engine runs the paper's Simulation 2, against the ecosystem.
+
+The closed loop is Simulation 2 (proposed controller, inverted pendulum, ``x1d = sin(0.5 pi
+t)``, ``d = sin(10 x1) + cos(x2)``, ``x(0) = (1, 0.5)``; the defaults of the plugins are the
+paper's values, i.e. ``configs/sip_proposed.yaml``) at ``dt = 1e-4`` over 10 s, RK4 with
+sampled-data control. In one run on one machine it times:
+
+* ffntsm, one trajectory (compiled kernel, full record) and its numpy loop;
+* a bare compiled fixed-step loop of the same functions (no checks, record or threads): the
+  yardstick of the "at most 2x" target;
+* ffntsm, a batch of 10^4 initial states without a record (trajectory-steps per second);
+* an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
+* python-control (``nlsys`` + ``input_output_response``, default tolerances and
+  ``rtol = 1e-6``), scipy ``solve_ivp`` (RK45, LSODA, ``rtol = 1e-6``) and a plain-Python RK4
+  loop, each written as a user would, calling ffntsm's pure law and plant functions.
+
+Slow methods run on a shorter horizon where noted and are scaled to 10 s (linear in the
+horizon); the table says which. The adaptive solvers evaluate ``u`` continuously, so their
+final states are compared with ffntsm's ``control_update: continuous`` run as well.
+"""
+
+from __future__ import annotations
+
+import math
+import resource
+import time
+import tracemalloc
+from dataclasses import dataclass, field
+from typing import Annotated
+
+import numpy as np
+import typer
+
+X0 = (1.0, 0.5)
+REFERENCE = "sin(0.5*pi*t)"
+DISTURBANCE = "sin(10*x1) + cos(x2)"
+INSTALL_CONTROL = "pip install 'ffntsm_cli[bench]'  (or: pip install control)"
+
+
+@dataclass
+class Sizes:
+    """Horizons (s) and batch sizes of one bench run."""
+
+    dt: float = 1e-4
+    horizon: float = 10.0
+    numpy_horizon: float = 1.0
+    python_horizon: float = 0.1
+    solver_horizon: float = 10.0
+    batch: int = 10_000
+    batch_horizon: float = 0.2
+    sweep: int = 10_000
+    sweep_dt: float = 1e-3
+    sweep_horizon: float = 10.0
+    repeat: int = 3
+
+    @classmethod
+    def quick(cls) -> Sizes:
+        """About a minute: shorter horizons and a 10^3 sweep."""
+        return cls(horizon=10.0, numpy_horizon=0.2, python_horizon=0.02, solver_horizon=1.0,
+                   batch=10_000, batch_horizon=0.02, sweep=1_000, repeat=2)
+
+    @classmethod
+    def tiny(cls) -> Sizes:
+        """Seconds (tests)."""
+        return cls(dt=1e-3, horizon=0.5, numpy_horizon=0.05, python_horizon=0.01,
+                   solver_horizon=0.2, batch=50, batch_horizon=0.05, sweep=20,
+                   sweep_horizon=0.5, repeat=1)
+
+
+@dataclass
+class Row:
+    """One timed method."""
+
+    method: str
+    horizon: float
+    seconds: float
+    per_10s: float
+    final: tuple[float, float] = (math.nan, math.nan)
+    tv: float = math.nan
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def _sim2():
+    from ffntsm_cli.registry import CONTROLLERS, PLANTS, config_model, create
+    from ffntsm_cli.signals import Disturbance, Reference
+
+    plant = create(PLANTS, config_model(PLANTS, "inverted_pendulum")(type="inverted_pendulum"))
+    ctrl = create(CONTROLLERS, config_model(CONTROLLERS, "proposed")(type="proposed",
+                                                                     label="proposed"))
+    return plant, ctrl, Reference(REFERENCE), Disturbance(DISTURBANCE)
+
+
+def _best(fn, repeat):
+    best, out = math.inf, None
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _tv(u) -> float:
+    return float(np.sum(np.abs(np.diff(np.asarray(u, dtype=float)))))
+
+
+def user_closed_loop(plant, ctrl, reference, disturbance):
+    """The closed loop as a user of python-control or scipy would write it with ffntsm's pure
+    functions: ``law_at(t, x1, x2) -> u`` and ``rhs(t, x1, x2) -> (x1', x2')`` on floats."""
+    ck, pk = ctrl.kernel(), plant.kernel()
+    p, q, law, terms = ck.params, pk.params, ck.law, pk.terms
+    d = disturbance.scalar()
+
+    def law_at(t, x1, x2):
+        r, dr, ddr = (float(v) for v in reference(t))
+        f, b = terms(q, t, x1, x2)
+        u, _ = law(p, t, x1, x2, x1 - r, x2 - dr, r, dr, ddr, f, b)
+        return float(u), float(f), float(b)
+
+    def rhs(t, x1, x2):
+        u, f, b = law_at(t, x1, x2)
+        return x2, f + b * u + d(t, x1, x2)
+
+    return law_at, rhs
+
+
+def compiled_loop(module):
+    """A bare compiled RK4 loop with sampled-data control over the kernel ``module``'s own
+    step functions (the same law, plant and disturbance, compiled the same way), without the
+    engine's checks, record, summaries and threads: the yardstick of the single-trajectory
+    target."""
+    from numba import njit
+
+    from ffntsm_cli.steps import RK4
+
+    point, derivative, advance = module.point, module.derivative, module.advance_held
+
+    @njit
+    def loop(p, q, y1, y2, r, dr, ddr, dt, n):
+        for k in range(n):
+            t = k * dt
+            u, s, f, b, v = point(p, q, t, y1, y2, r[k], dr[k], ddr[k])
+            g1, g2 = derivative(t, y1, y2, f, b, u)
+            y1, y2 = advance(q, RK4, t, dt, y1, y2, g1, g2, u)
+        return y1, y2
+
+    return loop
+
+
+def python_loop(plant, ctrl, disturbance):
+    """The same RK4 loop in plain Python: ffntsm's step, law and plant functions on floats."""
+    from ffntsm_cli import steps
+
+    law, terms = ctrl.kernel().law, plant.kernel().terms
+    dist = disturbance.scalar()
+    point, derivative, advance = steps.point, steps.derivative, steps.advance_held
+
+    def loop(p, q, y1, y2, r, dr, ddr, dt, n):
+        for k in range(n):
+            t = k * dt
+            u, s, f, b, v = point(law, terms, p, q, False, t, y1, y2, r[k], dr[k], ddr[k])
+            g1, g2 = derivative(dist, False, t, y1, y2, f, b, u)
+            y1, y2 = advance(terms, dist, q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
+        return y1, y2
+
+    return loop
+
+
+def _grid(reference, dt, horizon):
+    n = int(round(horizon / dt))
+    r = [np.array(np.broadcast_to(v, (n + 1,)), dtype=float)
+         for v in reference(np.arange(n + 1) * dt)]
+    return n, r
+
+
+def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
+              sweep: bool = True, log=print) -> dict:
+    """Run the bench and return its measurements (see the module docstring).
+
+    Parameters
+    ----------
+    sizes : Sizes, optional
+        Horizons and batch sizes (default: the full bench).
+    control, scipy, sweep : bool
+        Include python-control (skipped with a note when it is not installed), scipy, the
+        initial-condition sweep.
+    log : callable
+        Progress lines.
+
+    Returns
+    -------
+    dict
+        ``rows`` (list of :class:`Row`), ``targets`` (list of (name, value, goal, ok)),
+        ``memory`` and ``compile``.
+    """
+    from ffntsm_cli import kernels
+    from ffntsm_cli.simulate import simulate
+
+    z = sizes or Sizes()
+    plant, ctrl, ref, dist = _sim2()
+    rows, targets, memory = [], [], {}
+    n = int(round(z.horizon / z.dt))
+    scale = 10.0 / z.horizon
+
+    def sim(x0, **kw):
+        kw.setdefault("dt", z.dt)
+        kw.setdefault("t_final", z.horizon)
+        return simulate(plant, ctrl, ref, dist, x0, **kw)
+
+    # -- compile or load ------------------------------------------------------------------
+    t0 = time.perf_counter()
+    sim(X0, t_final=1000 * z.dt, engine="kernel", record=False)
+    first = time.perf_counter() - t0
+    module = next(iter(kernels._LOADED.values()), None)
+    hits = sum(module.drive.stats.cache_hits.values()) if module is not None else 0
+    compile_note = "loaded from cache" if hits else "compiled (cold)"
+    log(f"kernel: {compile_note} in {first:.2f} s (numba import included)")
+
+    # -- ffntsm single trajectory -----------------------------------------------------------
+    tracemalloc.start()
+    t_single, tr = _best(lambda: sim(X0, engine="kernel"), z.repeat)
+    memory["single (record)"] = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    u = tr.column("u")
+    rows.append(Row("ffntsm single (kernel, record)", z.horizon, t_single, t_single * scale,
+                    (float(tr.x1[-1, 0]), float(tr.x2[-1, 0])), _tv(u),
+                    f"{t_single / n * 1e9:.0f} ns/step"))
+    single = rows[-1]
+    t_cont, trc = _best(lambda: sim(X0, engine="kernel", control_update="continuous"), 1)
+    cont_final = (float(trc.x1[-1, 0]), float(trc.x2[-1, 0]))
+    rows.append(Row("ffntsm single, continuous u", z.horizon, t_cont, t_cont * scale,
+                    cont_final, _tv(trc.column("u")), "reference for the adaptive solvers"))
+
+    # -- bare compiled loop and plain Python ------------------------------------------------
+    loop = compiled_loop(module)
+    nn, r = _grid(ref, z.dt, z.horizon)
+    pt, qt = tuple(ctrl.kernel().params), tuple(plant.kernel().params)
+    loop(pt, qt, *X0, *r, z.dt, 10)
+    t_bare, yb = _best(lambda: loop(pt, qt, *X0, *r, z.dt, nn), z.repeat)
+    rows.append(Row("compiled fixed-step loop (bare)", z.horizon, t_bare, t_bare * scale,
+                    (float(yb[0]), float(yb[1])), note=f"{t_bare / nn * 1e9:.0f} ns/step"))
+    targets.append(("single trajectory / compiled loop", t_single / t_bare, "<= 2",
+                    t_single / t_bare <= 2.0))
+
+    t_np, trn = _best(lambda: sim(X0, engine="numpy", t_final=z.numpy_horizon), 1)
+    rows.append(Row("ffntsm single (numpy loop)", z.numpy_horizon, t_np,
+                    t_np * 10.0 / z.numpy_horizon, note="scaled to 10 s"))
+    py = python_loop(plant, ctrl, dist)
+    npy, rpy = _grid(ref, z.dt, z.python_horizon)
+    t_py, _ = _best(lambda: py(ctrl.kernel().params, plant.kernel().params, *X0, *rpy, z.dt,
+                               npy), 1)
+    rows.append(Row("plain-Python RK4 loop", z.python_horizon, t_py,
+                    t_py * 10.0 / z.python_horizon, note="scaled to 10 s"))
+
+    # -- batch -----------------------------------------------------------------------------
+    rng = np.random.default_rng(0)
+    xb = np.column_stack([rng.uniform(-1.2, 1.2, z.batch), rng.uniform(-1.0, 1.0, z.batch)])
+    tracemalloc.start()
+    t_batch, sb = _best(lambda: sim(xb, t_final=z.batch_horizon, record=False, engine="kernel"),
+                        1)
+    memory["batch (no record)"] = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    nb = int(round(z.batch_horizon / z.dt))
+    rate = z.batch * nb / t_batch
+    rows.append(Row(f"ffntsm batch {z.batch} (no record)", z.batch_horizon, t_batch,
+                    math.nan, note=f"{rate / 1e6:.2f} M traj-steps/s, {int(sb.ok.sum())} ok, "
+                                   f"{kernels.threads()} threads"))
+    targets.append(("batch trajectory-steps/s (M)", rate / 1e6, ">= 8", rate >= 8e6))
+
+    # -- ecosystem --------------------------------------------------------------------------
+    law_at, rhs = user_closed_loop(plant, ctrl, ref, dist)
+    ns = int(round(z.solver_horizon / z.dt))
+    t_eval = np.arange(ns + 1) * z.dt
+    solver_note = "" if z.solver_horizon == 10.0 else "scaled to 10 s"
+    pc_per_traj = None
+    if control:
+        try:
+            import control as ct
+        except ImportError:
+            log(f"python-control is not installed: {INSTALL_CONTROL}")
+            control = False
+    if control:
+        def upd(t, x, u_in, params):
+            return list(rhs(t, x[0], x[1]))
+
+        def out(t, x, u_in, params):
+            return [x[0], x[1], law_at(t, x[0], x[1])[0]]
+
+        system = ct.nlsys(upd, out, inputs=0, states=2, outputs=3, name="simulation2")
+        for label, kw in (("default tolerances", {}),
+                          ("rtol=1e-6", {"solve_ivp_kwargs": {"rtol": 1e-6}})):
+            t0 = time.perf_counter()
+            resp = ct.input_output_response(system, t_eval, 0.0, initial_state=list(X0), **kw)
+            sec = time.perf_counter() - t0
+            y = np.asarray(resp.outputs)
+            rows.append(Row(f"python-control input_output_response ({label})",
+                            z.solver_horizon, sec, sec * 10.0 / z.solver_horizon,
+                            (float(y[0, -1]), float(y[1, -1])), _tv(y[2]), solver_note))
+            if label == "default tolerances":
+                pc_per_traj = sec
+    if scipy:
+        from scipy.integrate import solve_ivp
+
+        for method in ("RK45", "LSODA"):
+            t0 = time.perf_counter()
+            sol = solve_ivp(lambda t, y: rhs(t, y[0], y[1]), (0.0, t_eval[-1]), list(X0),
+                            method=method, rtol=1e-6, t_eval=t_eval)
+            sec = time.perf_counter() - t0
+            us = [law_at(t, a, b)[0] for t, a, b in zip(sol.t, sol.y[0], sol.y[1],
+                                                        strict=True)]
+            rows.append(Row(f"scipy solve_ivp {method} (rtol=1e-6)", z.solver_horizon, sec,
+                            sec * 10.0 / z.solver_horizon,
+                            (float(sol.y[0, -1]), float(sol.y[1, -1])), _tv(us),
+                            f"{sol.nfev} rhs calls; {solver_note}".strip("; ")))
+
+    # -- initial-condition sweep ------------------------------------------------------------
+    if sweep:
+        xs = np.column_stack([rng.uniform(-1.2, 1.2, z.sweep), rng.uniform(-1.0, 1.0, z.sweep)])
+        tracemalloc.start()
+        t0 = time.perf_counter()
+        ss = sim(xs, dt=z.sweep_dt, t_final=z.sweep_horizon, record=False)
+        t_sweep = time.perf_counter() - t0
+        memory["sweep (no record)"] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        note = f"{int(ss.ok.sum())}/{z.sweep} ok, dt = {z.sweep_dt:g}"
+        rows.append(Row(f"ffntsm IC sweep {z.sweep} x {z.sweep_horizon:g} s", z.sweep_horizon,
+                        t_sweep, math.nan, note=note))
+        full = z.sweep == 10_000 and z.sweep_horizon == 10.0
+        if full:
+            targets.append(("IC sweep 10^4 x 10 s wall (s)", t_sweep, "< 15", t_sweep < 15.0))
+        if control and pc_per_traj is not None:
+            # python-control on one trajectory of the sweep's grid, times the sweep's size
+            ts = np.arange(int(round(z.sweep_horizon / z.sweep_dt)) + 1) * z.sweep_dt
+            t0 = time.perf_counter()
+            ct.input_output_response(system, ts, 0.0, initial_state=list(X0))
+            one = time.perf_counter() - t0
+            ratio = one * z.sweep / t_sweep
+            rows.append(Row("python-control, the same sweep (one trajectory x N)",
+                            z.sweep_horizon, one * z.sweep, math.nan,
+                            note=f"{one:.2f} s per trajectory, extrapolated"))
+            targets.append(("IC sweep speed-up over python-control", ratio, ">= 100",
+                            ratio >= 100))
+    memory["process peak RSS"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return {"rows": rows, "targets": targets, "memory": memory, "single": single,
+            "continuous_final": cont_final, "compile": (compile_note, first),
+            "sampled": _states(tr), "continuous": _states(trc)}
+
+
+def _states(tr):
+    """``(t, x1, x2, u)`` of a one-trajectory record."""
+    return tuple(np.asarray(v, dtype=float) for v in (tr.t, tr.column("x1"), tr.column("x2"),
+                                                      tr.column("u")))
+
+
+def at_horizon(states, horizon):
+    """``((x1, x2), TV of u)`` of a record at time ``horizon`` (the last sample up to it)."""
+    t, x1, x2, u = states
+    j = int(np.searchsorted(t, horizon * (1 + 1e-12), side="right")) - 1
+    return (float(x1[j]), float(x2[j])), _tv(u[:j + 1])
+
+
+def render(result: dict, console) -> None:
+    """Print the bench's tables with rich."""
+    from rich.table import Table
+
+    single = result["single"]
+    table = Table(title="Simulation 2, proposed controller, RK4, dt = 1e-4 (times per 10 s of "
+                        "simulated time; states and TV(u) at each method's horizon, compared "
+                        "with ffntsm's sampled and continuous-u runs at the same time)")
+    for head in ("method", "horizon (s)", "wall (s)", "per 10 s (s)", "ratio to ffntsm",
+                 "final x1", "final x2", "|dx| vs ffntsm", "|dx| vs continuous", "TV(u)",
+                 "TV ffntsm", "note"):
+        table.add_column(head, justify="left" if head in ("method", "note") else "right")
+    for row in result["rows"]:
+        ratio = row.per_10s / single.per_10s if math.isfinite(row.per_10s) else math.nan
+        fin = np.array(row.final)
+        d1 = d2 = tv_ref = math.nan
+        if np.all(np.isfinite(fin)):
+            (x_s, tv_ref), (x_c, _) = (at_horizon(result[k], row.horizon)
+                                       for k in ("sampled", "continuous"))
+            d1 = float(np.max(np.abs(fin - np.array(x_s))))
+            d2 = float(np.max(np.abs(fin - np.array(x_c))))
+        table.add_row(row.method, f"{row.horizon:g}", f"{row.seconds:.3g}", _g(row.per_10s),
+                      _g(ratio), _g(row.final[0], 8), _g(row.final[1], 8), _g(d1, 2),
+                      _g(d2, 2), _g(row.tv, 6), _g(tv_ref, 6), row.note)
+    console.print(table)
+    goals = Table(title="Targets")
+    for head in ("target", "measured", "goal", "met"):
+        goals.add_column(head)
+    for name, value, goal, ok in result["targets"]:
+        goals.add_row(name, f"{value:.3g}", goal, "yes" if ok else "NO")
+    console.print(goals)
+    mem = ", ".join(f"{k}: {v / 2**20:.1f} MiB" for k, v in result["memory"].items())
+    console.print(f"peak memory (tracemalloc per ffntsm run; RSS for the process): {mem}",
+                  highlight=False)
+    note, sec = result["compile"]
+    console.print(f"kernel {note} in {sec:.2f} s", highlight=False)
+
+
+def _g(v, digits=3) -> str:
+    return "—" if not (isinstance(v, float | int) and math.isfinite(v)) else f"{v:.{digits}g}"
+
+
+def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons, a 10^3 sweep "
+                                                                "(about a minute).")] = False,
+          no_control: Annotated[bool, typer.Option("--no-control",
+                                                   help="Skip python-control.")] = False,
+          no_scipy: Annotated[bool, typer.Option("--no-scipy", help="Skip scipy.")] = False,
+          no_sweep: Annotated[bool, typer.Option("--no-sweep",
+                                                 help="Skip the 10^4 sweep.")] = False) -> None:
+    """Time the engine on the paper's Simulation 2 against python-control, scipy and plain
+    Python (python-control: pip install 'ffntsm_cli[bench]')."""
+    from rich.console import Console
+
+    err = Console(stderr=True)
+    result = run_bench(Sizes.quick() if quick else Sizes(), control=not no_control,
+                       scipy=not no_scipy, sweep=not no_sweep,
+                       log=lambda m: err.print(m, highlight=False))
+    render(result, Console())
+
+
+def main() -> None:
+    """``python benchmarks/bench.py``: the same as ``ffntsm bench``."""
+    typer.run(bench)

@@ -1,0 +1,263 @@
+"""Where the tasks of a sweep run: in this process, in a process pool, or on a Dask cluster.
+
+An executor runs one module-level function over a list of picklable tasks and yields
+``(index, result)`` pairs as the tasks finish, in any order (the sweep sorts the rows). The
+interface is :class:`Executor`: :meth:`~Executor.map_unordered`, :meth:`~Executor.describe`
+(what the manifest records) and :meth:`~Executor.close`; executors are context managers.
+
+* :class:`LocalExecutor` (``local``): one after the other in this process.
+* :class:`ProcessExecutor` (``process``, the default): a ``ProcessPoolExecutor`` started with
+  ``spawn`` (matplotlib and threads make ``fork`` risky); a single task, or one worker, runs in
+  this process instead.
+* :class:`DaskExecutor` (``dask``): a ``distributed.Client`` on a scheduler address, or on a
+  ``LocalCluster`` of worker processes that it starts and stops. Needs the optional extra
+  ``ffntsm_cli[distributed]``, imported only here and only when used. The workers of a remote
+  cluster need the same ffntsm_cli (and numpy) installed for identical results.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from ffntsm_cli.errors import FfntsmError
+
+#: The executor names accepted by :func:`make_executor` (``--executor``).
+EXECUTORS = ("process", "local", "dask")
+#: How a missing dask installation is reported.
+DASK_MISSING = ("the dask executor needs dask.distributed, which is not installed: "
+                "pip install 'ffntsm_cli[distributed]'")
+
+
+class Executor:
+    """Runs ``fn`` over tasks; base class of the executors (itself: in this process).
+
+    Attributes
+    ----------
+    kind : str
+        The name used by ``--executor``.
+    workers : int
+        How many tasks can run at once.
+    """
+
+    kind = "local"
+
+    def __init__(self):
+        self.workers = 1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, Any]]:
+        """Run ``fn(task)`` for every task; yield ``(index, result)`` as each one finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function (it is pickled by reference).
+        tasks : sequence
+            Picklable arguments, one call each.
+
+        Yields
+        ------
+        (int, object)
+            The task's index in ``tasks`` and ``fn``'s result.
+
+        Raises
+        ------
+        Exception
+            The first exception raised by a task; the remaining tasks are cancelled.
+        """
+        for i, task in enumerate(tasks):
+            yield i, fn(task)
+
+    def describe(self) -> dict:
+        """What the manifest records: ``executor``, ``workers`` (and ``scheduler``)."""
+        return {"executor": self.kind, "workers": self.workers}
+
+    def close(self) -> None:
+        """Release the workers (idempotent)."""
+
+
+class LocalExecutor(Executor):
+    """Every task in this process, one after the other."""
+
+
+class ProcessExecutor(Executor):
+    """A pool of worker processes started with ``spawn`` (or another start method).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Pool size (default ``os.cpu_count()``). With one worker, or a single task, the tasks
+        run in this process (the results are the same; no start-up cost).
+    start_method : str
+        ``spawn`` (default) or ``forkserver``.
+    """
+
+    kind = "process"
+
+    def __init__(self, workers: int | None = None, start_method: str = "spawn"):
+        super().__init__()
+        self.workers = int(workers or os.cpu_count() or 1)
+        if self.workers < 1:
+            raise FfntsmError(f"--workers {workers}: must be at least 1")
+        self.start_method = start_method
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _ensure_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            ctx = multiprocessing.get_context(self.start_method)
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+        return self._pool
+
+    def map_unordered(self, fn, tasks):
+        if self.workers == 1 or len(tasks) <= 1:
+            yield from super().map_unordered(fn, tasks)
+            return
+        pool = self._ensure_pool()
+        futures = {pool.submit(fn, task): i for i, task in enumerate(tasks)}
+        pending = set(futures)
+        finished = False
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in sorted(done, key=futures.__getitem__):
+                    yield futures[f], f.result()
+            finished = True
+        finally:
+            if not finished:  # an error or an interruption: stop the workers now
+                for f in pending:
+                    f.cancel()
+                self._terminate()
+
+    def _terminate(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        # the running tasks would otherwise hold the interpreter's exit until they end
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+
+    def close(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Scheduler address (``tcp://host:8786``). Without one, a ``LocalCluster`` of
+        ``workers`` single-threaded worker processes is started, and stopped by :meth:`close`.
+    workers : int, optional
+        LocalCluster size (default ``os.cpu_count()``); ignored with a scheduler address.
+    processes : bool
+        LocalCluster workers as processes (default) or threads of this process.
+
+    Raises
+    ------
+    FfntsmError
+        When dask.distributed is not installed or the scheduler cannot be reached.
+    """
+
+    kind = "dask"
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 processes: bool = True):
+        super().__init__()
+        try:
+            import distributed
+        except ImportError:
+            raise FfntsmError(DASK_MISSING) from None
+        import logging
+
+        self._distributed = distributed
+        self.scheduler = scheduler
+        self._cluster = None
+        if scheduler:
+            try:
+                self.client = distributed.Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise FfntsmError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
+                                  f"({exc})") from None
+            info = self.client.scheduler_info()
+            self.workers = sum(w.get("nthreads", 1) for w in info["workers"].values()) or 1
+        else:
+            self.workers = int(workers or os.cpu_count() or 1)
+            self._cluster = distributed.LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=processes,
+                dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = distributed.Client(self._cluster)
+
+    def map_unordered(self, fn, tasks):
+        if not tasks:
+            return
+        futures = self.client.map(fn, list(tasks), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        finished = False
+        try:
+            for f in self._distributed.as_completed(futures):
+                yield index[f.key], f.result()
+            finished = True
+        finally:
+            if not finished:
+                self.client.cancel(futures)
+
+    def describe(self) -> dict:
+        return {**super().describe(), "scheduler": self.scheduler or "LocalCluster"}
+
+    def close(self) -> None:
+        client, self.client = getattr(self, "client", None), None
+        if client is not None:
+            client.close()
+        cluster, self._cluster = self._cluster, None
+        if cluster is not None:
+            cluster.close()
+
+
+def make_executor(kind: str = "process", workers: int | None = None,
+                  scheduler: str | None = None) -> Executor:
+    """The executor named by ``--executor``.
+
+    Parameters
+    ----------
+    kind : {"process", "local", "dask"}
+        See the module docstring.
+    workers : int, optional
+        Worker processes (process pool or LocalCluster; default every core).
+    scheduler : str, optional
+        Dask scheduler address (``dask`` only).
+
+    Returns
+    -------
+    Executor
+
+    Raises
+    ------
+    FfntsmError
+        For an unknown name, options that do not apply, or a missing dask.
+    """
+    if kind not in EXECUTORS:
+        raise FfntsmError(f"--executor {kind}: unknown executor (one of {', '.join(EXECUTORS)})")
+    if workers is not None and workers < 1:
+        raise FfntsmError(f"--workers {workers}: must be at least 1")
+    if scheduler and kind != "dask":
+        raise FfntsmError(f"--scheduler {scheduler}: applies to --executor dask only")
+    if kind == "local":
+        if workers not in (None, 1):
+            raise FfntsmError(f"--workers {workers}: --executor local runs one task at a time")
+        return LocalExecutor()
+    if kind == "process":
+        return ProcessExecutor(workers)
+    return DaskExecutor(scheduler, workers)

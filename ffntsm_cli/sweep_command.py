@@ -1,0 +1,138 @@
+"""The ``ffntsm sweep`` command: a thin command around :func:`ffntsm_cli.sweep.run_sweep`.
+
+It parses the options, shows a progress bar (points done, elapsed, ETA) on a terminal, calls
+the library and renders a summary table of the chosen metric per controller. Errors are one
+screen on stderr with exit code 1 (also when a point of some controller failed: its row in
+sweep.csv says why); an interruption leaves no run directory and exits with 130.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ffntsm_cli.errors import FfntsmError
+
+out = Console()
+err = Console(stderr=True)
+
+
+def _fail(exc: FfntsmError) -> None:
+    for i, line in enumerate(exc.lines):
+        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
+                  soft_wrap=True)
+    raise typer.Exit(1)
+
+
+def _num(v) -> str:
+    if isinstance(v, float):
+        return "—" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def summary_table(result) -> Table:
+    """Per controller: points ok/failed, and min/median/max of the metric with its best point."""
+    metric = result.spec.metric
+    table = Table(title=f"{result.experiment.name}: {metric} over {result.points} point(s) "
+                        f"({result.run_dir}/sweep.csv)")
+    for head in ("label", "ok", "failed", "min", "median", "max", "point of min"):
+        table.add_column(head, justify="left" if head == "label" else "right")
+    for ctrl in result.experiment.controllers:
+        rows = [r for r in result.rows if r["label"] == ctrl.label]
+        vals = [(r[metric], r) for r in rows
+                if r["status"] == "ok" and isinstance(r[metric], float)
+                and math.isfinite(r[metric])]
+        ok = sum(r["status"] == "ok" for r in rows)
+        if vals:
+            vs = sorted(v for v, _ in vals)
+            best = min(vals, key=lambda p: p[0])[1]
+            where = ", ".join(f"{k}={_num(best[k])}" for k in result.info["axes"])
+            cells = [_num(vs[0]), _num(vs[len(vs) // 2]), _num(vs[-1]),
+                     f"{best['point']} ({where})"]
+        else:
+            cells = ["—"] * 4
+        table.add_row(ctrl.label, str(ok), str(len(rows) - ok), *cells)
+    return table
+
+
+def sweep(
+    config: Annotated[Path, typer.Argument(help="Experiment file (YAML); its sweep: section is "
+                                                "the default spec.")],
+    over: Annotated[list[str] | None, typer.Option(
+        "--over", help="Swept field PATH=SPEC: a list \\[a,b], a number, linspace(a,b,n), "
+                       "logspace(a,b,n), uniform(a,b) or loguniform(a,b) (repeatable; replaces "
+                       "the file's over).")] = None,
+    mode: Annotated[str | None, typer.Option(
+        help="grid (product), zip (side by side) or random (samples draws).")] = None,
+    samples: Annotated[int | None, typer.Option(help="Points of a random sweep.")] = None,
+    seed: Annotated[int | None, typer.Option(
+        help="Seed of a random sweep (default: drawn, and recorded).")] = None,
+    metric: Annotated[str | None, typer.Option(
+        help="Metric to summarise and plot (a numeric column of metrics.csv).")] = None,
+    plot: Annotated[bool | None, typer.Option(
+        "--plot/--no-plot", help="Write figures/sweep_<metric>.png.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        min=1, help="Worker processes (default: every core).")] = None,
+    executor: Annotated[str, typer.Option(
+        help="process (a process pool), local (this process) or dask.")] = "process",
+    scheduler: Annotated[str | None, typer.Option(
+        help="Dask scheduler address (default: start a LocalCluster).")] = None,
+    chunk: Annotated[int | None, typer.Option(
+        min=1, help="Initial states per batch (default: what fits 256 MB, at most 1000).")
+    ] = None,
+    out_dir: Annotated[Path | None, typer.Option(
+        "--out", help="Run directory (default output.directory/<name>_sweep).")] = None,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", help="Override a field of the base config: PATH=VALUE (repeatable).")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing run.")] = False,
+) -> None:
+    """Run an experiment over many values of its fields; write sweep.csv and a figure."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from ffntsm_cli.sweep import run_sweep
+
+    try:
+        with Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("points"), TimeElapsedColumn(), TextColumn("ETA"),
+                      TimeRemainingColumn(), console=err, transient=True,
+                      disable=not err.is_terminal) as bar:
+            task = bar.add_task("sweep", total=None)
+
+            def progress(done, total):
+                bar.update(task, completed=done, total=total)
+
+            result = run_sweep(config, set_ or [], over or [], mode=mode, samples=samples,
+                               seed=seed, metric=metric, plot=plot, out=out_dir, force=force,
+                               executor=executor, workers=workers, scheduler=scheduler,
+                               chunk_size=chunk, progress=progress)
+    except FfntsmError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        err.print("interrupted: no run directory was written", highlight=False)
+        raise typer.Exit(130) from None
+    out.print(summary_table(result))
+    info = result.info
+    seed_text = f", seed {info['seed']}" if info["mode"] == "random" else ""
+    out.print(f"{info['points']} point(s) ({info['mode']}{seed_text}), {info['tasks']} "
+              f"task(s) on {info['executor']} with {info['workers']} worker(s), "
+              f"{info['wall_time_s']['total']:.3g} s", highlight=False, markup=False)
+    if result.spec.plot and info.get("figure") is None:
+        out.print(f"no figure: {result.spec.metric} is NaN at every point", highlight=False,
+                  markup=False)
+    if not result.ok:
+        err.print(f"error: {result.failed} of {len(result.rows)} row(s) failed (status and "
+                  f"error in {result.run_dir}/sweep.csv)", markup=False, highlight=False,
+                  soft_wrap=True)
+        raise typer.Exit(1)
