@@ -22,6 +22,7 @@ final states are compared with ffntsm's ``control_update: continuous`` run as we
 from __future__ import annotations
 
 import math
+import os
 import resource
 import time
 import tracemalloc
@@ -100,6 +101,12 @@ def _best(fn, repeat):
     return best, out
 
 
+def _cpu() -> float:
+    """CPU seconds of this process (all threads)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def _tv(u) -> float:
     return float(np.sum(np.abs(np.diff(np.asarray(u, dtype=float)))))
 
@@ -135,7 +142,7 @@ def compiled_loop(module):
 
     point, derivative, advance = module.point, module.derivative, module.advance_held
 
-    @njit
+    @njit(error_model="numpy")
     def loop(p, q, y1, y2, r, dr, ddr, dt, n):
         for k in range(n):
             t = k * dt
@@ -197,6 +204,7 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     from ffntsm_cli.simulate import simulate
 
     z = sizes or Sizes()
+    load0 = os.getloadavg()
     plant, ctrl, ref, dist = _sim2()
     rows, targets, memory = [], [], {}
     n = int(round(z.horizon / z.dt))
@@ -256,16 +264,21 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     rng = np.random.default_rng(0)
     xb = np.column_stack([rng.uniform(-1.2, 1.2, z.batch), rng.uniform(-1.0, 1.0, z.batch)])
     tracemalloc.start()
+    cpu0 = _cpu()
     t_batch, sb = _best(lambda: sim(xb, t_final=z.batch_horizon, record=False, engine="kernel"),
                         1)
+    cpu = _cpu() - cpu0
     memory["batch (no record)"] = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     nb = int(round(z.batch_horizon / z.dt))
     rate = z.batch * nb / t_batch
+    cpu_ns = cpu / (z.batch * nb) * 1e9
     rows.append(Row(f"ffntsm batch {z.batch} (no record)", z.batch_horizon, t_batch,
                     math.nan, note=f"{rate / 1e6:.2f} M traj-steps/s, {int(sb.ok.sum())} ok, "
-                                   f"{kernels.threads()} threads"))
+                                   f"{kernels.threads()} threads, {cpu_ns:.0f} CPU-ns/step"))
     targets.append(("batch trajectory-steps/s (M)", rate / 1e6, ">= 8", rate >= 8e6))
+    targets.append(("  same, from CPU time on 2 idle cores (M)", 2e3 / cpu_ns, ">= 8",
+                    2e3 / cpu_ns >= 8))
 
     # -- ecosystem --------------------------------------------------------------------------
     law_at, rhs = user_closed_loop(plant, ctrl, ref, dist)
@@ -317,9 +330,9 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     if sweep:
         xs = np.column_stack([rng.uniform(-1.2, 1.2, z.sweep), rng.uniform(-1.0, 1.0, z.sweep)])
         tracemalloc.start()
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), _cpu()
         ss = sim(xs, dt=z.sweep_dt, t_final=z.sweep_horizon, record=False)
-        t_sweep = time.perf_counter() - t0
+        t_sweep, cpu = time.perf_counter() - t0, _cpu() - cpu0
         memory["sweep (no record)"] = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         note = f"{int(ss.ok.sum())}/{z.sweep} ok, dt = {z.sweep_dt:g}"
@@ -328,6 +341,8 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
         full = z.sweep == 10_000 and z.sweep_horizon == 10.0
         if full:
             targets.append(("IC sweep 10^4 x 10 s wall (s)", t_sweep, "< 15", t_sweep < 15.0))
+            targets.append(("  same, from CPU time on 2 idle cores (s)", cpu / 2, "< 15",
+                            cpu / 2 < 15.0))
         if control and pc_per_traj is not None:
             # python-control on one trajectory of the sweep's grid, times the sweep's size
             ts = np.arange(int(round(z.sweep_horizon / z.sweep_dt)) + 1) * z.sweep_dt
@@ -341,8 +356,9 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
             targets.append(("IC sweep speed-up over python-control", ratio, ">= 100",
                             ratio >= 100))
     memory["process peak RSS"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    return {"rows": rows, "targets": targets, "memory": memory, "single": single,
-            "continuous_final": cont_final, "compile": (compile_note, first),
+    return {"load": (load0, os.getloadavg()), "rows": rows, "targets": targets,
+            "memory": memory, "single": single, "continuous_final": cont_final,
+            "compile": (compile_note, first),
             "sampled": _states(tr), "continuous": _states(trc)}
 
 
@@ -395,6 +411,10 @@ def render(result: dict, console) -> None:
                   highlight=False)
     note, sec = result["compile"]
     console.print(f"kernel {note} in {sec:.2f} s", highlight=False)
+    (a, _, _), (b, _, _) = result["load"]
+    console.print(f"load average {a:.2f} at the start, {b:.2f} at the end, {os.cpu_count()} "
+                  "CPUs: other processes share the cores when it is near or above their "
+                  "count; the CPU-time lines say what idle cores would give", highlight=False)
 
 
 def _g(v, digits=3) -> str:

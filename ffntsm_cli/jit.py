@@ -25,6 +25,10 @@ from __future__ import annotations
 import importlib.util
 import os
 
+#: numba options of every compiled function: numpy's IEEE semantics (``1/0 = inf``, no
+#: ``ZeroDivisionError``), as on the numpy path; faults are then found by the engine's checks.
+JIT_OPTIONS = {"error_model": "numpy"}
+
 _REGISTRY: list[tuple[object, object]] = []
 _REGISTERED: set[int] = set()
 
@@ -66,9 +70,9 @@ def register_all() -> None:
         if id(fn) in _REGISTERED:
             continue
         if scalar is None:
-            register_jitable(fn)
+            register_jitable(**JIT_OPTIONS)(fn)
         else:
-            overload(fn, strict=False)(_returning(scalar))
+            overload(fn, jit_options=JIT_OPTIONS, strict=False)(_returning(scalar))
         _REGISTERED.add(id(fn))
 
 

@@ -8,19 +8,24 @@ Faults do not raise: each trajectory stops at its own fault and reports the code
 state; :mod:`ffntsm_cli.simulate` turns that into a :class:`~ffntsm_cli.errors.SimulationError`
 or a per-trajectory status.
 
-Compilation and caching. The law, the plant terms and the disturbance are globals of a small
-generated module, written once into :func:`cache_dir` (default ``~/.cache/ffntsm/kernels``,
-``$FFNTSM_KERNEL_CACHE`` to move it) and imported from there, so numba's ``cache=True`` can
-store the machine code next to it; the module's name carries a hash of every source file the
-kernel is compiled from (this package's math and engine, the plugin modules) and of the
-disturbance's printed expression, so a change to any of them compiles a new kernel instead of
-loading a stale one. Parameters (gains, plant constants) are arrays, not constants: changing
-a gain never recompiles. A cold compile takes a few seconds per combination; a cached one
-loads in tens of milliseconds (plus about 0.5 s, once per process, for numba itself).
+Compilation and caching. numba caches a function that calls other compiled functions by
+their global names, not one that receives them as arguments. So the engine functions that take
+the plugin's callables (:data:`SPECIALIZED`; written once, generic, in :mod:`ffntsm_cli.steps`
+and here) are rewritten through their syntax tree into a small generated module where the law,
+the plant terms, the valid region and the disturbance (its printed expression) are globals
+(:func:`specialized_source`). The module is written once into :func:`cache_dir` (default
+``~/.cache/ffntsm/kernels``, ``$FFNTSM_KERNEL_CACHE`` to move it) and imported from there, so
+``cache=True`` stores the machine code next to it. Its name carries a hash of every source file
+the kernel is compiled from (this package's math and engine, the plugin modules) and of the
+disturbance, so a change to any of them compiles a new kernel instead of loading a stale one.
+Parameters (gains, plant constants) are tuples of floats, not constants: changing a gain never
+recompiles. A cold compile takes a few seconds per combination; a cached one loads in tens of
+milliseconds (plus about 0.5 s, once per process, for numba itself).
 
 Threads: :func:`execute` splits the batch into chunks and runs them on a thread pool (the
 kernel releases the GIL); the calling thread polls for progress and Ctrl-C (a flag the kernel
-reads every 4096 steps), so a long run stays interruptible.
+reads before each trajectory and every 4096 steps), so a long run stays interruptible. A
+single short trajectory (:data:`INLINE_STEPS`) runs in the calling thread.
 """
 
 from __future__ import annotations
@@ -103,8 +108,8 @@ def drive(law, terms, valid, dist, point_at, first_order, p, q, x0, i0, i1, r, d
     ``rec`` (``(N, 6, n_rec)``, record mode) receives :data:`REC_FIELDS` at every
     ``every``-th step; ``out[i]`` receives :data:`OUT_FIELDS`: the last recorded ``(x1,
     x2)``, the running summary (summary mode, samples ``j_lo..j_hi`` by ``stride`` counting
-    for TV and effort) and the fault. ``abort[0] != 0`` stops the loop (checked every 4096
-    steps); ``done[0]`` counts the steps taken.
+    for TV and effort) and the fault. ``abort[0] != 0`` stops the loop (checked before each
+    trajectory and every 4096 steps); ``done[0]`` counts the steps taken.
     """
     fault = np.zeros(5)
     for i in range(i0, i1):
@@ -120,13 +125,17 @@ def drive(law, terms, valid, dist, point_at, first_order, p, q, x0, i0, i1, r, d
         j = 0  # recorded samples so far; the next is at step next_rec (no divisions per step)
         next_rec = 0
         next_sel = j_lo
+        counted = 0
         code = fault_code(y1, y2, 0.0, valid(q, y1, y2))
+        if abort[0] != 0:
+            code = 1.0 * ABORTED
         if code != OK:
             _stop(fault, code, 0.0, y1, y2)
         else:
             for k in range(n + 1):
-                if (k & 4095) == 0:
-                    done[0] += 4096 if k > 0 else 0
+                if (k & 4095) == 0 and k > 0:
+                    done[0] += 4096
+                    counted += 4096
                     if abort[0] != 0:
                         _stop(fault, ABORTED, k * dt, y1, y2)
                         break
@@ -175,6 +184,7 @@ def drive(law, terms, valid, dist, point_at, first_order, p, q, x0, i0, i1, r, d
                 if code != OK:
                     _stop(fault, code, t + dt, y1, y2)
                     break
+        done[0] += n + 1 - counted
         out[i, 0] = y1
         out[i, 1] = x2_rec
         for c in range(_NSTATE):
@@ -207,13 +217,13 @@ from {law_module} import {law_name} as _law
 from {terms_module} import {terms_name} as _terms
 from {valid_module} import {valid_name} as _valid
 
-law = njit(_law)
-terms = njit(_terms)
-valid = njit(_valid)
+law = njit(error_model="numpy")(_law)
+terms = njit(error_model="numpy")(_terms)
+valid = njit(error_model="numpy")(_valid)
 first_order = {first_order}
 
 
-@njit
+@njit(error_model="numpy")
 def dist(t, x1, x2):
     return float({dist})
 '''
@@ -223,8 +233,8 @@ def dist(t, x1, x2):
 def specialized_source() -> tuple[str, list[tuple[str, str]]]:
     """The source of the :data:`SPECIALIZED` functions with their callable parameters (and
     :data:`CONSTANTS`) removed from the definitions and from the calls between them, each
-    decorated with ``@njit``
-    (``drive``: ``@njit(cache=True, nogil=True)``), and the ``(module, name)`` globals they need.
+    decorated with ``@njit`` (``drive``: ``cache=True, nogil=True``; all with numpy's error
+    model), and the ``(module, name)`` globals they need.
 
     numba can cache a function that calls other compiled functions by their global names,
     but not one that receives them as arguments; this rewrite (of the real code, through its
@@ -242,8 +252,9 @@ def specialized_source() -> tuple[str, list[tuple[str, str]]]:
         tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
         fdef = tree.body[0]
         fdef.args.args = [a for a in fdef.args.args if a.arg not in CALLABLES + CONSTANTS]
-        fdef.decorator_list = [ast.parse("njit(cache=True, nogil=True)" if name == "drive"
-                                         else "njit", mode="eval").body]
+        deco = ('njit(cache=True, nogil=True, error_model="numpy")' if name == "drive"
+                else 'njit(error_model="numpy")')
+        fdef.decorator_list = [ast.parse(deco, mode="eval").body]
         for node in ast.walk(fdef):
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and (
                     node.func.id in SPECIALIZED or node.func.id == "point_at"):
