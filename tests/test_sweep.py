@@ -416,7 +416,9 @@ def test_sweep_figure_titles():
 
 
 def test_sigint_leaves_no_sweep_directory(tmp_path):
-    cfg = write(tmp_path, SHORT.replace("t_final: 0.5", "t_final: 100"))
+    # long enough that the compiled kernels are still running when the signal comes
+    cfg = write(tmp_path, SHORT.replace("{dt: 0.002, t_final: 0.5}",
+                                        "{dt: 0.00001, t_final: 200, record_every: 1000}"))
     out = tmp_path / "s"
     proc = subprocess.Popen([sys.executable, "-m", "ffntsm_cli", "sweep", str(cfg), "--out",
                              str(out), "--workers", "2", "--over",
