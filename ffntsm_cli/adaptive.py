@@ -1,38 +1,59 @@
-"""Error-controlled adaptive integration of the closed loop, each trajectory of a batch with its
-own step size.
+"""Error-controlled adaptive integration of the closed loop, every trajectory of a batch with
+its own step size.
 
-The scheme is the Dormand-Prince 5(4) pair (the one behind MATLAB's ``ode45`` and scipy's
-``RK45``) with local extrapolation, the first-same-as-last stage, the standard step-size
-controller ``h <- h min(10, max(0.2, 0.9 err^(-1/5)))`` and its quartic dense output. It is
-vectorised over a batch: every trajectory carries its own time, step and error estimate, and
-steps are accepted or rejected trajectory by trajectory (boolean masks); finished trajectories
-leave the working arrays. The error of a step is the RMS over the state components of
-``|y5 - y4| / (atol + rtol max(|y_old|, |y_new|))``, accepted when ``<= 1``.
+Schemes
+-------
+* Dormand-Prince 5(4) (``ode45``, scipy's ``RK45``): local extrapolation, first-same-as-last,
+  quartic dense output, step control ``h <- h min(10, max(0.2, 0.9 err^(-1/5)))``.
+* ROS3, an L-stable Rosenbrock method of order 3(2) with a forward-difference Jacobian, for the
+  stiff stretches (Zuo's law near ``|e1| ~ 1e3`` has ``h |lambda| ~ 1e11``). ``method = "auto"``
+  moves a trajectory between the two with DOPRI5's stiffness test (:func:`_switch`).
 
-The control law is evaluated at every stage (``control_update = "continuous"``), or computed at
-the sample instants ``k dt`` and held over ``[k dt, (k+1) dt)`` (``"sampled"``: the steps then
-stop at every sample instant, and the rate is smooth between them).
+The error of a step is ``max_i |err_i| / (atol + rtol max(|y_old|, |y_new|)_inf)``: one scale
+per state (the size of the state), so that a velocity crossing zero in a transient of size
+``|x| ~ 1e4`` is not asked for an absolute accuracy of ``atol``. Steps are accepted or rejected
+trajectory by trajectory (boolean masks), finished trajectories leave the working arrays.
 
-Faults stop only the trajectory they hit, with a reason (:data:`FAILURES`):
+Sliding motion
+--------------
+The laws switch with ``sign(s)`` (Polyakov, Zuo) or a ``tanh`` much steeper than the
+tolerance resolves (Li's ``tanh(250 s)`` at ``|x| ~ 1e5``). A solver that evaluates them at
+every stage chatters across ``s = 0`` with steps of about ``rtol |x| / gain``: tens of
+thousands of steps per trajectory, and a settling time biased by the chattering (about
+``1e-3`` s at ``rtol = 1e-4``). The closed loop's solution there is Filippov's: the sliding
+motion on ``s = 0`` (Utkin's equivalent control), which :meth:`ClosedLoop.sliding_rate` gives
+from the surface alone (``e2' = -(s_e1/s_e2) e2``). A trajectory that chatters, and where the
+law points towards the surface from both sides (checked by evaluating it a few tolerances
+either side, :meth:`ClosedLoop.attracts`), follows that motion and is projected back onto the
+surface after every step; it leaves as soon as the check fails (a boundary layer the tolerance
+resolves, or a gain that no longer dominates the disturbance). The check uses the law, the
+plant and the disturbance; the motion only the surface. ``sliding=False`` turns this off.
+
+Control updates
+---------------
+The law is evaluated at every stage (``control_update = "continuous"``), or computed at the
+sample instants ``k dt`` and held over ``[k dt, (k+1) dt)`` (``"sampled"``: steps stop at every
+sample instant, the rate is smooth between them, and there is no sliding motion).
+
+Faults
+------
+Each stops only its trajectory, with a reason (:data:`FAILURES`):
 
 * a stage that is not finite (an unstable trial step) makes the step rejected, never accepted;
 * an accepted state that is not finite, beyond :data:`ffntsm_cli.simulate.BLOWUP`, outside the
   plant's valid region or where ``|b| < B_MIN`` ends the trajectory;
-* a step below ``1e-14 max(1, |t|)`` (step-size underflow) or more than ``max_steps`` attempts
-  ends the trajectory.
+* a step below ``1e-14 max(1, |t|)`` (step-size underflow: "unstable or non-finite step") or
+  more than ``max_steps`` attempts ends the trajectory.
 
-:func:`simulate_adaptive` is the engine's ``integrator: adaptive``: the record is on the uniform
-grid ``k dt record_every`` (dense output), so that the metrics, which assume uniform samples,
-apply unchanged, and any fault raises :class:`~ffntsm_cli.errors.SimulationError`.
-:func:`settling_batch` is what the fixed-time evidence uses: no record, a terminal event at the
-entry into a band around the origin of the tracking error (located between steps on the dense
-output) and a status per trajectory instead of an exception.
-
-Settling time, numerically: the laws switch with ``sign(s)`` or a steep ``tanh``, so once the
-state slides the solver must resolve the switching and the steps shrink (to about
-``rtol |x| / gain`` with ``sign``). The settling time is therefore measured as the first entry
-into the band ``|e1| <= threshold`` and ``|e2| <= threshold2`` (:class:`Band`), where the
-integration stops; the chattering inside the band is never integrated.
+Entry points
+------------
+:func:`simulate_adaptive` is the engine's ``integrator: adaptive``: the record is on the
+uniform grid ``k dt record_every`` (dense output), so the metrics, which assume uniform
+samples, apply unchanged; on the sliding motion the recorded ``u`` is the equivalent control.
+Any fault raises :class:`~ffntsm_cli.errors.SimulationError`. :func:`settling_batch` is what the
+fixed-time evidence uses: no record, a terminal event at the first entry into a band around the
+origin of the tracking error (:class:`Band`, located on the dense output between steps), and a
+status per trajectory instead of an exception.
 """
 
 from __future__ import annotations
@@ -42,7 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.controllers.base import ControlInput
-from ffntsm_cli.errors import SimulationError
+from ffntsm_cli.errors import FfntsmError, SimulationError
 from ffntsm_cli.simulate import B_MIN, BLOWUP, RECORDED, Trajectory
 
 # Dormand-Prince 5(4): nodes, stage matrix, 5th-order weights, error weights (y5 - y4, with the
@@ -82,6 +103,9 @@ ROS_ALPHA = np.array([0.0, 0.43586652150845899941601945119356,
                       0.43586652150845899941601945119356])
 ROS_GAMMA = np.array([0.43586652150845899941601945119356, 0.24291996454816804366592249683314,
                       2.1851380027664058511513169485832])
+#: Chattering: a decaying count of the sign changes of ``s`` at accepted steps (each step
+#: multiplies it by ``CHATTER_DECAY``) reaching ``CHATTER`` starts the sliding check.
+CHATTER, CHATTER_DECAY = 2.0, 0.8
 #: Relative increment of the forward-difference Jacobian.
 _FD = 1.4901161193847656e-08
 #: DOPRI5's stiffness test: ``SWITCH`` explicit steps with ``h |lambda| > STIFF``, not
@@ -102,6 +126,7 @@ _BISECTIONS = 48
 SETTLED, HORIZON = "settled", "horizon"
 FAILURES = {
     "nonfinite": "state became NaN/Inf",
+    "input": "non-finite control input (NaN/Inf) at a sample instant",
     "blowup": f"state blew up (|x| > {BLOWUP:g})",
     "region": "state left the valid region",
     "gain": f"input gain b vanished (|b| < {B_MIN:g})",
@@ -119,18 +144,23 @@ class Band:
     threshold : float
         Band on ``|e1|``.
     threshold2 : float or None
-        Band on ``|e2|`` (second-order plants); ``None`` ignores ``e2``.
+        Band on ``|e2|`` (second-order plants; a first-order plant has no ``e2`` state);
+        ``None`` ignores ``e2``.
     """
 
     threshold: float
     threshold2: float | None = None
 
+    def ratio(self, e1, e2):
+        """``max(|e1|/threshold, |e2|/threshold2)``: at most 1 inside the band."""
+        r = np.abs(e1) / self.threshold
+        if self.threshold2 is not None and e2 is not None:
+            r = np.maximum(r, np.abs(e2) / self.threshold2)
+        return r
+
     def inside(self, e1, e2):
         """Boolean mask of the states inside the band."""
-        ok = np.abs(e1) <= self.threshold
-        if self.threshold2 is not None:
-            ok &= np.abs(e2) <= self.threshold2
-        return ok
+        return self.ratio(e1, e2) <= 1.0
 
 
 @dataclass
@@ -151,6 +181,11 @@ class BatchResult:
         State there (``(x1, x1')`` for a first-order plant).
     steps, rejected : ndarray of int
         Accepted and rejected steps.
+    sliding_steps : ndarray of int
+        Accepted steps taken on the sliding motion.
+    closest : ndarray
+        Smallest :meth:`Band.ratio` over the accepted states (how near the band a trajectory
+        came; ``<= 1`` once settled), NaN without a band.
     """
 
     status: np.ndarray
@@ -160,6 +195,8 @@ class BatchResult:
     x_end: np.ndarray
     steps: np.ndarray
     rejected: np.ndarray
+    sliding_steps: np.ndarray
+    closest: np.ndarray
 
     @property
     def failed(self) -> np.ndarray:
@@ -218,6 +255,91 @@ class ClosedLoop:
             x2 = c.f + c.b * u + self.disturbance(t, c.x1, c.x2)
             return {"x1": c.x1, "x2": x2, "e1": c.e1, "e2": x2 - c.dx1d, "s": s, "u": u}
         return {"x1": c.x1, "x2": c.x2, "e1": c.e1, "e2": c.e2, "s": s, "u": u}
+
+    # -- the sliding motion on s(e1, e2) = 0 (Filippov; second-order plants only) -------------
+
+    @property
+    def can_slide(self) -> bool:
+        """True when the controller exposes its surface ``s(e1, e2)`` (second-order plants)."""
+        if self.first_order:
+            return False
+        try:
+            self.controller.surface(np.zeros(1), np.zeros(1))
+        except (AttributeError, NotImplementedError):
+            return False
+        return True
+
+    def surface(self, t, y):
+        """``s(e1, e2)`` at states ``y``."""
+        e1, e2 = self.errors(t, y)
+        return np.broadcast_to(self.controller.surface(e1, e2), e1.shape)
+
+    def _gradient(self, e1, e2):
+        """Central-difference ``(ds/de1, ds/de2)``."""
+        s = self.controller.surface
+        d1 = _FD * np.maximum(np.abs(e1), _FD)
+        d2 = _FD * np.maximum(np.abs(e2), _FD)
+        return ((s(e1 + d1, e2) - s(e1 - d1, e2)) / (2 * d1),
+                (s(e1, e2 + d2) - s(e1, e2 - d2)) / (2 * d2))
+
+    def sliding_rate(self, t, y, out, u=None):
+        """The sliding motion: ``e1' = e2``, ``e2' = -(s_e1/s_e2) e2`` (so that ``s' = 0``).
+
+        This is the Filippov solution on the surface (Utkin's equivalent control): it does not
+        depend on ``f``, ``b``, ``d`` or the switching gain, which only decide whether the
+        surface attracts (:meth:`attracts`). ``u`` is unused.
+        """
+        r, dr, ddr = self.reference(t)
+        e2 = y[1] - dr
+        g1, g2 = self._gradient(y[0] - r, e2)
+        out[0] = y[1]
+        out[1] = ddr - np.where(e2 == 0.0, 0.0, g1 / g2 * e2)
+
+    def resting_rate(self, t, y, out, u=None):
+        """At the origin of the error (where the sliding motion ends): ``e1' = e2' = 0``."""
+        _, dr, ddr = self.reference(t)
+        out[0] = dr
+        out[1] = ddr
+
+    def origin(self, t):
+        """The states with zero tracking error at times ``t``."""
+        r, dr, _ = self.reference(t)
+        return np.stack(np.broadcast_arrays(np.asarray(r, dtype=float),
+                                            np.asarray(dr, dtype=float)))
+
+    def project(self, t, y):
+        """``y`` moved along ``x2`` onto ``s = 0`` (three Newton steps)."""
+        r, dr, _ = self.reference(t)
+        e1, e2 = y[0] - r, y[1] - dr
+        for _ in range(3):
+            e2 = e2 - self.controller.surface(e1, e2) / self._gradient(e1, e2)[1]
+        return np.stack([y[0], e2 + dr])
+
+    def attracts(self, t, y, delta):
+        """Filippov's sliding condition at states on the surface, checked on both sides.
+
+        The law is evaluated at ``x2 +- delta`` (``delta`` per trajectory, a few local error
+        tolerances: a boundary layer thinner than that is a discontinuity to the solver); the
+        surface attracts when ``s' < 0`` on the ``s > 0`` side and ``s' > 0`` on the other.
+        """
+        r, dr, ddr = self.reference(t)
+        ok = np.ones(y.shape[1], dtype=bool)
+        g1, g2 = self._gradient(y[0] - r, y[1] - dr)
+        ok &= np.isfinite(g1) & np.isfinite(g2) & (g2 > 0)
+        for side in (1.0, -1.0):
+            ys = np.stack([y[0], y[1] + side * delta])
+            fs = np.empty_like(ys)
+            self.rate(t, ys, fs)
+            sdot = g1 * (ys[1] - dr) + g2 * (fs[1] - ddr)
+            ok &= side * sdot < 0
+        return ok
+
+    def equivalent_input(self, t, y):
+        """The input that keeps the state on the surface: ``(x2'_sliding - f - d) / b``."""
+        out = np.empty_like(y)
+        self.sliding_rate(t, y, out)
+        f, b = self.plant.fb(y[0], y[1])
+        return (out[1] - f - self.disturbance(t, y[0], y[1])) / b
 
     def errors(self, t, y):
         """Tracking errors ``(e1, e2)`` (``e2`` is None for a first-order plant)."""
@@ -290,9 +412,9 @@ def _dp5(loop, t, y, f, h, t_new, u):
     loop.rate(t_new, y_new, k[6], u)
     err = h * _combine(E, k)
     q = np.tensordot(P.T, k, axes=(1, 0))
-    num = np.sqrt(np.sum((k[6] - k[5]) ** 2, axis=0))
-    den = np.sqrt(np.sum((y_new - stage) ** 2, axis=0))
+    num, den = _size(k[6] - k[5]), _size(y_new - stage)
     h_lambda = np.where(den > 0, h * num / np.where(den > 0, den, 1.0), 0.0)
+    h_lambda = np.where(np.isnan(h_lambda), np.inf, h_lambda)
     return y_new, k[6], err, q, h_lambda
 
 
@@ -352,7 +474,8 @@ def _ros3(loop, t, y, f, h, t_new, u):
 class _Active:
     """The working arrays of the trajectories still running (``idx`` into the batch)."""
 
-    FIELDS = ("idx", "t", "h", "y", "f", "stiff", "count", "calm", "rej", "grid", "k", "u")
+    FIELDS = ("idx", "t", "h", "y", "f", "stiff", "count", "calm", "rej", "grid", "k", "u",
+              "slide", "rest", "score", "sign")
 
     def __init__(self, **arrays):
         for name in self.FIELDS:
@@ -373,7 +496,8 @@ class _Active:
 def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: float = 1e-9,
               max_step: float | None = None, band: Band | None = None,
               sample_dt: float | None = None, grid: tuple[float, int] | None = None,
-              max_steps: int = MAX_STEPS, method: str = "auto", progress=None):
+              max_steps: int = MAX_STEPS, method: str = "auto", sliding: bool = True,
+              first_step: float | None = None, progress=None):
     """Integrate a batch of trajectories with error control, each with its own step.
 
     Parameters
@@ -402,6 +526,12 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
     method : {"auto", "dp5", "ros3"}
         ``auto`` starts every trajectory with Dormand-Prince 5(4) and moves it to ROS3 while
         DOPRI5's stiffness test fires (see the module docstring); the others force one method.
+    sliding : bool
+        Follow the sliding motion on ``s = 0`` once a trajectory chatters across the surface
+        and Filippov's condition holds (module docstring); needs ``controller.surface`` and a
+        second-order plant, and is off with ``sample_dt``.
+    first_step : float, optional
+        The first step (default: Hairer's estimate from the rate and its change).
     progress : callable, optional
         ``progress(fraction)`` now and then (the least advanced trajectory's time).
 
@@ -416,11 +546,13 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
     y0 = np.array(y0, dtype=float, ndmin=2)
     m, n = y0.shape
     out = _Outcome(loop, n, m)
-    record, grid_dt, n_grid = None, None, 0
+    opt = _Options(t_end, rtol, atol, max_step, band, sample_dt, None, 0.0, 0, max_steps,
+                   method, sliding and sample_dt is None and loop.can_slide)
     if grid is not None:
-        grid_dt, n_grid = grid
-        record = {name: np.full((n_grid, n), np.nan) for name in RECORDED[1:]}
-        record["t"] = np.arange(n_grid) * grid_dt
+        opt.grid_dt, opt.n_grid = grid
+        opt.record = {name: np.full((opt.n_grid, n), np.nan) for name in RECORDED[1:]}
+        opt.record["t"] = np.arange(opt.n_grid) * opt.grid_dt
+    record = opt.record
     with np.errstate(all="ignore"):
         t0 = np.zeros(n)
         u0 = None if sample_dt is None else np.array(loop.law(t0, y0)[0], dtype=float)
@@ -428,13 +560,16 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
                     f=_rate(loop, t0, y0, u0), stiff=np.full(n, method == "ros3"),
                     count=np.zeros(n, dtype=np.int64), calm=np.zeros(n, dtype=np.int64),
                     rej=np.zeros(n, dtype=bool),
-                    grid=np.zeros(n, dtype=np.int64), k=np.zeros(n, dtype=np.int64), u=u0)
+                    grid=np.zeros(n, dtype=np.int64), k=np.zeros(n, dtype=np.int64), u=u0,
+                    slide=np.zeros(n, dtype=bool), rest=np.zeros(n, dtype=bool),
+                    score=np.zeros(n), sign=np.zeros(n))
         # the initial state: a fault, an entry at t = 0, the first grid sample
         code = loop.fault(w.y, w.t)
         done = code != ""
         for key in set(code[done]):
             out.finish(w, code == key, key, w.t, w.y)
         if band is not None:
+            out.approach(w.idx, band.ratio(*loop.errors(w.t, w.y)))
             inside = ~done & band.inside(*loop.errors(w.t, w.y))
             out.finish(w, inside, SETTLED, w.t, w.y, settle=True)
             done |= inside
@@ -442,11 +577,11 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
         if record is not None and w.size:
             _store(record, 0, w.idx, loop.observe(w.t, w.y, w.u))
             w.grid[:] = 1
-        w.h = _initial_step(loop, w, rtol, atol, max_step, t_end)
+        w.h = (_initial_step(loop, w, rtol, atol, max_step, t_end) if first_step is None
+               else np.full(w.size, float(first_step)))
         last_report = -1.0
         while w.size:
-            _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
-                     grid_dt, n_grid, max_steps, method)
+            _advance(loop, w, out, opt)
             if progress is not None and w.size:
                 frac = float(w.t.min()) / t_end
                 if frac - last_report >= 0.01:
@@ -468,6 +603,8 @@ class _Outcome:
         self.x_end = np.full((2, n), np.nan)
         self.steps = np.zeros(n, dtype=np.int64)
         self.rejected = np.zeros(n, dtype=np.int64)
+        self.sliding_steps = np.zeros(n, dtype=np.int64)
+        self.closest = np.full(n, np.nan)
 
     def finish(self, w, mask, code, t_at, y_at, settle=False):
         """Record the end of the trajectories ``w.idx[mask]`` (``t_at``, ``y_at`` full-size)."""
@@ -484,6 +621,11 @@ class _Outcome:
             self.x_end[1, i] = _rate(self.loop, t_at, y_at, None)[0]
         if settle:
             self.t_settle[i] = t_at
+            self.closest[i] = np.fmin(self.closest[i], 1.0)
+
+    def approach(self, idx, ratio):
+        """Keep the smallest band ratio seen by each trajectory."""
+        self.closest[idx] = np.fmin(self.closest[idx], ratio)
 
     def result(self) -> BatchResult:
         reason = [""] * self.status.size
@@ -491,12 +633,37 @@ class _Outcome:
             reason[i] = f"{FAILURES[self.status[i]]} at t = {self.t_end[i]:.6g} s"
         return BatchResult(status=self.status, reason=reason, t_settle=self.t_settle,
                            t_end=self.t_end, x_end=self.x_end.T.copy(), steps=self.steps,
-                           rejected=self.rejected)
+                           rejected=self.rejected, sliding_steps=self.sliding_steps,
+                           closest=self.closest)
 
 
-def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record, grid_dt,
-             n_grid, max_steps, method):
+@dataclass
+class _Options:
+    t_end: float
+    rtol: float
+    atol: float
+    max_step: float | None
+    band: Band | None
+    sample_dt: float | None
+    record: dict | None
+    grid_dt: float
+    n_grid: int
+    max_steps: int
+    method: str
+    sliding: bool
+
+
+class _Field:
+    """A right-hand side other than the closed loop's own (the sliding motion)."""
+
+    def __init__(self, rate):
+        self.rate = rate
+
+
+def _advance(loop, w, out, opt):
     """One step attempt of every running trajectory."""
+    t_end, rtol, atol, max_step = opt.t_end, opt.rtol, opt.atol, opt.max_step
+    band, sample_dt, record = opt.band, opt.sample_dt, opt.record
     rest = t_end - w.t
     h = w.h if max_step is None else np.minimum(w.h, max_step)
     h = np.where(rest <= 1.1 * h, rest, h)  # no sliver of a last step
@@ -510,11 +677,14 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
     y_new, f_new = np.empty_like(w.y), np.empty_like(w.y)
     err_vec, q = np.empty_like(w.y), np.empty((4, *w.y.shape))
     h_lambda = np.empty(w.size)
-    for stiff, kernel in ((False, _dp5), (True, _ros3)):
-        sel = np.flatnonzero(w.stiff == stiff)
+    groups = ((~w.slide & ~w.stiff, _dp5, loop), (~w.slide & w.stiff, _ros3, loop),
+              (w.slide & ~w.rest, _dp5, _Field(loop.sliding_rate)),
+              (w.rest, _dp5, _Field(loop.resting_rate)))
+    for mask, kernel, field in groups:
+        sel = np.flatnonzero(mask)
         if sel.size:
             u = None if w.u is None else w.u[sel]
-            res = kernel(loop, w.t[sel], w.y[:, sel], w.f[:, sel], h[sel], t_new[sel], u)
+            res = kernel(field, w.t[sel], w.y[:, sel], w.f[:, sel], h[sel], t_new[sel], u)
             y_new[:, sel], f_new[:, sel], err_vec[:, sel], q[:, :, sel], h_lambda[sel] = res
     scale = atol + rtol * np.maximum(_size(w.y), _size(y_new))
     err = _norm(err_vec, scale)
@@ -526,6 +696,7 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
                       np.clip(SAFETY * err**expo, MIN_FACTOR, MAX_FACTOR))
     factor = np.where(np.isfinite(factor), factor, MIN_FACTOR)
     factor = np.where(ok & w.rej, np.minimum(factor, 1.0), factor)
+    after_reject = ok & w.rej
     w.rej = ~ok
     # an accepted step cut short (horizon, sample instant) keeps the longer proposal
     w.h = np.where(ok & (h < w.h), np.maximum(h * factor, w.h), h * factor)
@@ -533,7 +704,7 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
     under = ~ok & (w.h < UNDERFLOW * np.maximum(1.0, np.abs(w.t)))
     out.finish(w, under, "underflow", w.t, w.y)
     done |= under
-    over = ~done & (out.steps[w.idx] + out.rejected[w.idx] >= max_steps)
+    over = ~done & (out.steps[w.idx] + out.rejected[w.idx] >= opt.max_steps)
     out.finish(w, over, "budget", w.t, w.y)
     done |= over
     acc = ok & ~done
@@ -544,9 +715,14 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
             out.finish(w, code == key, key, t_new, y_new)
         done |= code != ""
         acc &= code == ""
+    if opt.sliding and acc.any():
+        _sliding_modes(loop, w, acc, after_reject, t_new, y_new, f_new, rtol, atol)
+        out.sliding_steps[w.idx[acc & w.slide]] += 1
     if record is not None and acc.any():
-        _record_step(loop, record, w, acc, h, t_new, y_new, q, grid_dt, n_grid)
+        _record_step(loop, record, w, acc, h, t_new, y_new, q, opt.grid_dt, opt.n_grid)
     if band is not None and acc.any():
+        sel = np.flatnonzero(acc)
+        out.approach(w.idx[sel], band.ratio(*loop.errors(t_new[sel], y_new[:, sel])))
         hit, t_hit, y_hit = _band_entry(loop, band, w, acc, h, t_new, y_new, q)
         out.finish(w, hit, SETTLED, t_hit, y_hit, settle=True)
         done |= hit
@@ -555,8 +731,8 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
     out.finish(w, end, HORIZON, t_new, y_new)
     done |= end
     acc &= ~end
-    if method == "auto":
-        _switch(w, acc, h_lambda)
+    if opt.method == "auto":
+        _switch(w, acc & ~w.slide, h_lambda)
     w.t = np.where(acc, t_new, w.t)
     w.y = np.where(acc, y_new, w.y)
     w.f = np.where(acc, f_new, w.f)
@@ -567,7 +743,79 @@ def _advance(loop, w, out, t_end, rtol, atol, max_step, band, sample_dt, record,
             w.k[sel] += 1
             w.u[sel] = loop.law(w.t[sel], w.y[:, sel])[0]
             w.f[:, sel] = _rate(loop, w.t[sel], w.y[:, sel], w.u[sel])
+            bad = np.zeros(w.size, dtype=bool)
+            bad[sel] = ~np.isfinite(w.u[sel])
+            out.finish(w, bad, "input", w.t, w.y)
+            done |= bad
     w.keep(~done)
+
+
+def _sliding_modes(loop, w, acc, after_reject, t_new, y_new, f_new, rtol, atol):
+    """Enter or leave the sliding motion at the accepted steps (``y_new``, ``f_new`` updated).
+
+    A free trajectory chatters when ``s`` changed sign on about three recent steps (a decaying
+    count, :data:`CHATTER`), or when a step had to be retried while the state lies within a few
+    local error tolerances of the surface (the trial stages then straddle it). If Filippov's
+    condition holds there, it is projected onto ``s = 0`` and follows
+    :meth:`ClosedLoop.sliding_rate`. A sliding trajectory is projected back after every step and
+    leaves the surface as soon as the condition fails. The sliding motion ends at the origin
+    of the error in finite time (its ``e1`` cannot change sign on the way): a step across
+    ``e1 = 0`` puts the trajectory at rest there (``e = 0`` from then on, the law holding it
+    with the equivalent control) instead of stepping around a point where the motion is not
+    Lipschitz.
+    """
+    rest = np.flatnonzero(acc & w.slide & ~w.rest)
+    if rest.size:
+        e1_old = loop.errors(w.t[rest], w.y[:, rest])[0]
+        e1_new = loop.errors(t_new[rest], y_new[:, rest])[0]
+        w.rest[rest[e1_old * e1_new <= 0.0]] = True
+    still = np.flatnonzero(acc & w.rest)
+    if still.size:
+        y_new[:, still] = loop.origin(t_new[still])
+        f_rest = np.empty((2, still.size))
+        loop.resting_rate(t_new[still], y_new[:, still], f_rest)
+        f_new[:, still] = f_rest
+    free = acc & ~w.slide
+    if free.any():
+        sel = np.flatnonzero(free)
+        s = loop.surface(t_new[sel], y_new[:, sel])
+        sgn = np.sign(s)
+        flip = (sgn * w.sign[sel]) < 0
+        w.score[sel] = CHATTER_DECAY * w.score[sel] + flip
+        w.sign[sel] = np.where(sgn != 0, sgn, w.sign[sel])
+        chat = w.score[sel] >= CHATTER
+        near = ~chat & after_reject[sel]
+        if near.any():
+            ys = y_new[:, sel[near]]
+            g2 = loop._gradient(*loop.errors(t_new[sel[near]], ys))[1]
+            near[near] = np.abs(s[near]) <= np.abs(g2) * _delta(ys, rtol, atol)
+        cand = sel[chat | near]
+        if cand.size:
+            yp = loop.project(t_new[cand], y_new[:, cand])
+            enter = loop.attracts(t_new[cand], yp, _delta(yp, rtol, atol))
+            enter &= np.isfinite(yp).all(axis=0)
+            go = cand[enter]
+            y_new[:, go] = yp[:, enter]
+            w.slide[go] = True
+            w.score[cand] = 0.0
+    on = np.flatnonzero(acc & w.slide & ~w.rest)
+    if on.size:
+        yp = loop.project(t_new[on], y_new[:, on])
+        stay = np.isfinite(yp).all(axis=0) & loop.attracts(t_new[on], yp, _delta(yp, rtol, atol))
+        y_new[:, on[stay]] = yp[:, stay]
+        w.slide[on[~stay]] = False
+        f_sl = np.empty((2, int(stay.sum())))
+        loop.sliding_rate(t_new[on[stay]], y_new[:, on[stay]], f_sl)
+        f_new[:, on[stay]] = f_sl
+        left = on[~stay]
+        if left.size:
+            f_new[:, left] = _rate(loop, t_new[left], y_new[:, left], None)
+    w.stiff[on] = False
+
+
+def _delta(y, rtol, atol):
+    """The side offset of the sliding check: a few local error tolerances."""
+    return 10.0 * (atol + rtol * _size(y))
 
 
 def _switch(w, acc, h_lambda):
@@ -613,23 +861,34 @@ def _store(record, rows, cols, obs):
 
 
 def _record_step(loop, record, w, acc, h, t_new, y_new, q, grid_dt, n_grid):
-    """Record the grid samples that fall inside the accepted steps (dense output)."""
-    while True:
-        tg = w.grid * grid_dt
-        due = acc & (w.grid < n_grid) & (tg <= t_new * (1 + 1e-13))
-        if not due.any():
-            return
-        sel = np.flatnonzero(due)
-        theta = np.clip((tg[sel] - w.t[sel]) / h[sel], 0.0, 1.0)
-        at_end = np.abs(tg[sel] - t_new[sel]) <= 1e-12 * np.maximum(1.0, tg[sel])
-        ys = np.where(at_end, y_new[:, sel], _dense(w.y[:, sel], h[sel], q[:, :, sel], theta))
-        u = None if w.u is None else w.u[sel]
-        obs = loop.observe(tg[sel], ys, u)
-        if u is not None:
-            # at a sample instant the recorded input is the one applied from it on
-            obs["u"] = np.where(at_end, loop.law(tg[sel], ys)[0], obs["u"])
-        _store(record, w.grid[sel], w.idx[sel], obs)
-        w.grid[sel] += 1
+    """Record the grid samples that fall inside the accepted steps (dense output), all of a
+    step's samples at once."""
+    limit = t_new * (1 + 1e-13)
+    last = np.floor(limit / grid_dt).astype(np.int64)
+    last = np.where((last + 1) * grid_dt <= limit, last + 1, last)
+    last = np.where(last * grid_dt > limit, last - 1, last)
+    count = np.where(acc, np.clip(np.minimum(last, n_grid - 1) - w.grid + 1, 0, None), 0)
+    total = int(count.sum())
+    if total == 0:
+        return
+    sel = np.repeat(np.arange(w.size), count)
+    first = np.cumsum(count) - count
+    j = np.repeat(w.grid, count) + (np.arange(total) - np.repeat(first, count))
+    tg = j * grid_dt
+    theta = np.clip((tg - w.t[sel]) / h[sel], 0.0, 1.0)
+    at_end = np.abs(tg - t_new[sel]) <= 1e-12 * np.maximum(1.0, tg)
+    ys = np.where(at_end, y_new[:, sel], _dense(w.y[:, sel], h[sel], q[:, :, sel], theta))
+    u = None if w.u is None else w.u[sel]
+    obs = loop.observe(tg, ys, u)
+    on = w.slide[sel]
+    if on.any():
+        # on the surface the input is the equivalent control (the switching's average)
+        obs["u"] = np.where(on, loop.equivalent_input(tg, ys), obs["u"])
+    if u is not None:
+        # at a sample instant the recorded input is the one applied from it on
+        obs["u"] = np.where(at_end, loop.law(tg, ys)[0], obs["u"])
+    _store(record, j, w.idx[sel], obs)
+    w.grid += count
 
 
 def _band_entry(loop, band, w, acc, h, t_new, y_new, q):
@@ -681,8 +940,8 @@ def _initial(plant, x0):
 def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: float,
                       t_final: float, rtol: float = 1e-6, atol: float = 1e-9,
                       max_step: float | None = None, control_update: str = "continuous",
-                      record_every: int = 1, progress=None,
-                      max_steps: int = MAX_STEPS) -> Trajectory:
+                      record_every: int = 1, progress=None, record: bool = True,
+                      max_steps: int = MAX_STEPS, sliding: bool = True) -> Trajectory:
     """The engine's ``integrator: adaptive``: Dormand-Prince 5(4) with error control.
 
     Parameters
@@ -706,8 +965,12 @@ def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: floa
         uniform-spacing assumption holds.
     progress : callable, optional
         ``progress(fraction)`` now and then.
+    record : bool
+        Must be True: the adaptive integrator always records (no summary mode).
     max_steps : int
         Budget of step attempts per trajectory.
+    sliding : bool
+        Follow the sliding motion on ``s = 0`` where the law chatters (module docstring).
 
     Returns
     -------
@@ -721,6 +984,8 @@ def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: floa
         vanishing ``b``, step-size underflow ("unstable or non-finite step") or an exhausted
         step budget.
     """
+    if not record:
+        raise FfntsmError("integrator 'adaptive' always records: record=False is not supported")
     y0 = _initial(plant, x0)
     label = controller.label
     n = int(round(t_final / dt))
@@ -729,7 +994,7 @@ def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: floa
     res, rec = integrate(loop, y0, n * dt, rtol=rtol, atol=atol, max_step=max_step,
                          sample_dt=dt if control_update == "sampled" else None,
                          grid=(dt * record_every, n_rec), max_steps=max_steps,
-                         progress=progress)
+                         sliding=sliding, progress=progress)
     failed = np.flatnonzero(res.failed)
     if failed.size:
         i = int(failed[np.argmin(res.t_end[failed])])
@@ -741,13 +1006,14 @@ def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: floa
                       dt=dt * record_every,
                       info={"integrator": "adaptive", "rtol": rtol, "atol": atol,
                             "max_step": max_step, "steps": res.steps,
-                            "rejected": res.rejected},
+                            "rejected": res.rejected, "sliding_steps": res.sliding_steps},
                       **rec)
 
 
 def settling_batch(plant, controller, reference, disturbance, x0, *, t_max: float, band: Band,
                    rtol: float = 1e-6, atol: float = 1e-9, max_step: float | None = None,
-                   max_steps: int = MAX_STEPS, progress=None) -> BatchResult:
+                   max_steps: int = MAX_STEPS, sliding: bool = True,
+                   progress=None) -> BatchResult:
     """Settling instants of a batch of initial states, a status per trajectory.
 
     Each trajectory is integrated with the law evaluated at every stage until its first entry
@@ -763,7 +1029,7 @@ def settling_batch(plant, controller, reference, disturbance, x0, *, t_max: floa
         Horizon, s: a trajectory still outside the band then has status ``"horizon"``.
     band : Band
         The settling band.
-    rtol, atol, max_step, max_steps
+    rtol, atol, max_step, max_steps, sliding
         As :func:`integrate`.
     progress : callable, optional
         ``progress(fraction)`` now and then.
@@ -775,5 +1041,6 @@ def settling_batch(plant, controller, reference, disturbance, x0, *, t_max: floa
     """
     loop = ClosedLoop(plant, controller, reference, disturbance)
     res, _ = integrate(loop, _initial(plant, x0), t_max, rtol=rtol, atol=atol,
-                       max_step=max_step, band=band, max_steps=max_steps, progress=progress)
+                       max_step=max_step, band=band, max_steps=max_steps, sliding=sliding,
+                       progress=progress)
     return res

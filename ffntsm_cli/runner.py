@@ -92,7 +92,8 @@ def simulate_all(experiment, plant, reference, disturbance, controllers, progres
             trajs[ctrl.label] = simulate(
                 plant, ctrl, reference, disturbance, x0, dt=sim.dt, t_final=sim.t_final,
                 integrator=sim.integrator, control_update=sim.control_update,
-                record_every=sim.record_every, progress=cb)
+                record_every=sim.record_every, progress=cb, rtol=sim.rtol, atol=sim.atol,
+                max_step=sim.max_step)
         except SimulationError as exc:
             failures[ctrl.label] = exc
         timings[ctrl.label] = round(time.perf_counter() - start, 3)
@@ -177,6 +178,10 @@ def write_outputs(tmp: Path, experiment, built, trajs, rows) -> None:
         from ffntsm_cli.report import sim1
 
         sim1.write_simulation1(tmp, experiment, trajs)
+    if experiment.evidence is not None:
+        from ffntsm_cli.report import evidence
+
+        evidence.write_evidence(tmp, experiment, plant, reference, disturbance, controllers)
     if experiment.paper == "simulation2":
         from ffntsm_cli.report import paper
 

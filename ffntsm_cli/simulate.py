@@ -163,7 +163,8 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
              record_every: int = 1, progress=None, record: bool = True,
              threshold: float = 0.01, sample_step: float | None = None,
              window: tuple[float, float] | None = None, engine: str = "auto",
-             threads: int | None = None):
+             threads: int | None = None, rtol: float = 1e-6, atol: float = 1e-9,
+             max_step: float | None = None):
     """Integrate the closed loop from a batch of initial states.
 
     Parameters
@@ -184,8 +185,9 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
         Step, s.
     t_final : float
         Horizon, s (rounded to a whole number of steps).
-    integrator : {"rk4", "euler"}
-        Fixed-step scheme.
+    integrator : {"rk4", "euler", "adaptive"}
+        Fixed-step scheme, or ``adaptive``: error-controlled steps per trajectory
+        (:func:`ffntsm_cli.adaptive.simulate_adaptive`, which documents what it uses).
     control_update : {"sampled", "continuous"}
         Hold ``u`` over each step, or re-evaluate it inside the RK4 stages.
     record_every : int
@@ -207,6 +209,8 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
         an error saying why not; ``numpy``: the numpy loop.
     threads : int, optional
         Worker threads of the kernel (default: the usable cores, ``$FFNTSM_THREADS``).
+    rtol, atol, max_step : float, optional
+        ``integrator = "adaptive"`` only: tolerances of the local error and largest step.
 
     Returns
     -------
@@ -222,6 +226,13 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     if x0.shape[1] != 2:
         raise ValueError(f"x0 must have shape (N, 2), got {x0.shape}")
+    if integrator == "adaptive":
+        from ffntsm_cli.adaptive import simulate_adaptive
+
+        return simulate_adaptive(plant, controller, reference, disturbance, x0, dt=dt,
+                                 t_final=t_final, rtol=rtol, atol=atol, max_step=max_step,
+                                 control_update=control_update, record_every=record_every,
+                                 progress=progress, record=record)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; use one of {', '.join(ENGINES)}")
     scheme = scheme_code(integrator, control_update)

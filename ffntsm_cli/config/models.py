@@ -35,14 +35,30 @@ class SimulationConfig(Strict):
     """Integrator settings.
 
     ``control_update: sampled`` holds the control constant over each step (sampled-data, the
-    default); ``continuous`` re-evaluates it at every RK4 stage.
+    default); ``continuous`` re-evaluates it at every RK4 stage. ``integrator: adaptive`` takes
+    error-controlled steps (:mod:`ffntsm_cli.adaptive`) with the tolerances ``rtol``, ``atol``
+    and the largest step ``max_step``; ``dt`` is then the spacing of the record (and the
+    sampling period with ``control_update: sampled``). The fixed-step integrators ignore
+    ``rtol``, ``atol`` and ``max_step``, and configs that do not set them resolve without them.
     """
 
-    integrator: Literal["rk4", "euler"] = "rk4"
+    integrator: Literal["rk4", "euler", "adaptive"] = "rk4"
     dt: positive("dt", "integrator") = 1e-3
     t_final: positive("t_final", "horizon") = 10.0
     control_update: Literal["sampled", "continuous"] = "sampled"
     record_every: int = Field(default=1, ge=1)
+    rtol: positive("rtol", "adaptive integrator") = 1e-6
+    atol: positive("atol", "adaptive integrator") = 1e-9
+    max_step: positive("max_step", "adaptive integrator") | None = None
+
+    @model_serializer(mode="wrap")
+    def _without_unused_tolerances(self, handler):
+        data = handler(self)
+        if self.integrator != "adaptive":  # fixed-step configs resolve exactly as before
+            for name in ("rtol", "atol", "max_step"):
+                if name not in self.model_fields_set:
+                    data.pop(name, None)
+        return data
 
     @model_validator(mode="after")
     def _steps(self):
@@ -209,6 +225,31 @@ class SweepConfig(Strict):
         return self
 
 
+class EvidenceConfig(Strict):
+    """The fixed-time evidence (:mod:`ffntsm_cli.report.evidence`): settling times of every
+    controller from ``n`` initial states ``x0 = r (cos phi, sin phi)``, ``r`` log-uniform over
+    ``[r_min, r_max]`` and ``phi`` uniform over ``[0, 2 pi)``, drawn with
+    ``numpy.random.default_rng(seed)``.
+
+    The settling time is the first entry into ``|e1| <= threshold`` and ``|e2| <= threshold2``
+    (interpolated on the adaptive integrator's dense output), within the horizon ``t_max``.
+    """
+
+    n: int = Field(default=10_000, ge=1, le=1_000_000)
+    r_min: positive("r_min", "evidence") = 1e-2
+    r_max: positive("r_max", "evidence") = 1e6
+    seed: int = Field(default=0, ge=0)
+    threshold: positive("threshold", "evidence band on |e1|") = 1e-3
+    threshold2: positive("threshold2", "evidence band on |e2|") = 1e-3
+    t_max: positive("t_max", "evidence horizon") = 10.0
+
+    @model_validator(mode="after")
+    def _range(self):
+        if not self.r_min < self.r_max:
+            raise FieldErrors([(("r_max",), f"must exceed r_min = {self.r_min:g}")])
+        return self
+
+
 def _union(group: str):
     members = tuple(registry.config_model(group, n) for n in registry.plugins(group))
     if len(members) == 1:
@@ -229,6 +270,7 @@ def experiment_model():
         REPRODUCTION.md) or writes Simulation 1's Figure 2 and table (``simulation1``).
         ``cases`` (optional) runs the experiment once per plant variant (:class:`Case`).
         ``sweep`` (optional) is run by ``ffntsm sweep`` (:class:`SweepConfig`).
+        ``evidence`` (optional) adds the fixed-time evidence (:class:`EvidenceConfig`).
         """
 
         name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
@@ -243,6 +285,7 @@ def experiment_model():
         metrics: MetricsConfig = Field(default_factory=MetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
         paper: Literal["simulation1", "simulation2"] | None = None
+        evidence: EvidenceConfig | None = None
         sweep: SweepConfig | None = None
 
         _ref = field_validator("reference")(_expression(("t",)))
@@ -291,6 +334,8 @@ def experiment_model():
                 data.pop("cases", None)
             if self.sweep is None:  # and so do configs without a sweep
                 data.pop("sweep", None)
+            if self.evidence is None:  # or without the fixed-time evidence
+                data.pop("evidence", None)
             return data
 
     return Experiment
