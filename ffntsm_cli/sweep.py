@@ -650,7 +650,8 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0) -> lis
     sim = experiment.simulation
     traj = simulate(plant, controller, reference, disturbance, np.asarray(x0, dtype=float),
                     dt=sim.dt, t_final=sim.t_final, integrator=sim.integrator,
-                    control_update=sim.control_update, record_every=sim.record_every)
+                    control_update=sim.control_update, record_every=sim.record_every,
+                    rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step)
     memo = _Memo(controller)
     return [metric_rows(experiment, [memo], {memo.label: _Column(traj, i)}, {})[0]
             for i in range(len(x0))]
