@@ -216,12 +216,15 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
         return simulate(plant, ctrl, ref, dist, x0, **kw)
 
     # -- compile or load ------------------------------------------------------------------
+    before = set(kernels._LOADED)
     t0 = time.perf_counter()
     sim(X0, t_final=1000 * z.dt, engine="kernel", record=False)
     first = time.perf_counter() - t0
-    module = next(iter(kernels._LOADED.values()), None)
+    new = [k for k in kernels._LOADED if k not in before]  # the module this call loaded
+    module = kernels._LOADED[new[0]] if new else None
     hits = sum(module.drive.stats.cache_hits.values()) if module is not None else 0
-    compile_note = "loaded from cache" if hits else "compiled (cold)"
+    compile_note = ("already loaded in this process" if module is None
+                    else "loaded from cache" if hits else "compiled (cold)")
     log(f"kernel: {compile_note} in {first:.2f} s (numba import included)")
 
     # -- ffntsm single trajectory -----------------------------------------------------------
