@@ -3,39 +3,25 @@ the result with rich. Errors go to stderr as one-screen messages with exit code 
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from ffntsm_cli.console import err, out
+from ffntsm_cli.console import fail as _fail
+from ffntsm_cli.console import num as _num
 from ffntsm_cli.errors import FfntsmError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Experiment runner for fast fixed-time nonsingular terminal "
                        "sliding-mode control (FFNTSM).")
-out = Console()
-err = Console(stderr=True)
 
 ConfigArg = Annotated[Path, typer.Argument(help="Experiment file (YAML).")]
 SetOpt = Annotated[list[str] | None, typer.Option(
     "--set", help="Override a field: PATH=VALUE, e.g. controllers.0.alpha1=2.5 (repeatable).")]
-
-
-def _fail(exc: FfntsmError) -> None:
-    for i, line in enumerate(exc.lines):
-        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
-                  soft_wrap=True)
-    raise typer.Exit(1)
-
-
-def _num(v) -> str:
-    if isinstance(v, float):
-        return "—" if math.isnan(v) else f"{v:.4g}"
-    return str(v)
 
 
 @app.command()

@@ -13,26 +13,12 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from ffntsm_cli.console import err, out
+from ffntsm_cli.console import fail as _fail
+from ffntsm_cli.console import num as _num
 from ffntsm_cli.errors import FfntsmError
-
-out = Console()
-err = Console(stderr=True)
-
-
-def _fail(exc: FfntsmError) -> None:
-    for i, line in enumerate(exc.lines):
-        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
-                  soft_wrap=True)
-    raise typer.Exit(1)
-
-
-def _num(v) -> str:
-    if isinstance(v, float):
-        return "—" if math.isnan(v) else f"{v:.4g}"
-    return str(v)
 
 
 def summary_table(result) -> Table:

@@ -1,0 +1,28 @@
+"""The consoles and small renderers shared by the commands (stdout tables, stderr errors)."""
+
+from __future__ import annotations
+
+import math
+
+import typer
+from rich.console import Console
+
+from ffntsm_cli.errors import FfntsmError
+
+out = Console()
+err = Console(stderr=True)
+
+
+def fail(exc: FfntsmError) -> None:
+    """Print an error on stderr, one screen, ``error:`` first, and exit with code 1."""
+    for i, line in enumerate(exc.lines):
+        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
+                  soft_wrap=True)
+    raise typer.Exit(1)
+
+
+def num(v) -> str:
+    """A table cell: 4 significant digits for floats, a dash for NaN."""
+    if isinstance(v, float):
+        return "—" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
