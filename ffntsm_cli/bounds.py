@@ -195,8 +195,7 @@ def lemma1_tmax(l1: float, l2: float, m1: float, m2: float) -> float:
     :func:`lemma1_settling_supremum`.  The first term bounds the time from ``|y| = inf`` to
     ``|y| = 1``, the second the time from ``|y| = 1`` to 0.
     """
-    l1, l2, m1, m2 = _lemma1_check(l1, l2, m1, m2)
-    return 1.0 / (l1 * (m1 - 1.0)) + 1.0 / (l2 * (1.0 - m2))
+    return lemma1_bound(l1, l2, m1, m2).t_max
 
 
 def lemma1_bound(l1: float, l2: float, m1: float, m2: float) -> Bound:
