@@ -36,7 +36,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import optimize, special
+
+# scipy.optimize and scipy.special are imported where they are used: importing them costs
+# ~0.3 s, which every `ffntsm run` would pay for two functions it never calls.
 
 __all__ = [
     "Bound",
@@ -302,6 +304,8 @@ def lemma1_settling_time(y0, l1: float, l2: float, m1: float, m2: float):
     result is accurate for ``|y0|`` up to ``1e300``.  ``T`` increases strictly to
     :func:`lemma1_settling_supremum`.
     """
+    from scipy import special
+
     l1, l2, m1, m2 = _lemma1_check(l1, l2, m1, m2)
     y = np.abs(_initial_values("y0", y0, LEMMA1))
     scalar = y.ndim == 0
@@ -1082,6 +1086,8 @@ def design_gains(
         step *= 2.0
     else:
         raise RuntimeError(f"design_gains: no bracket found for target {target!r} s")
+    from scipy import optimize
+
     u = optimize.brentq(f, lo, hi, xtol=tol, rtol=4.0 * np.finfo(float).eps, maxiter=500)
     design = _scaled(params, free, math.exp(u))
     achieved = _as_time(bound_fn(**design))

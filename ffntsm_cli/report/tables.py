@@ -49,7 +49,7 @@ def write_timeseries(path: Path, traj, i: int = 0) -> None:
     cols = ["t", "x1", "x2", "x1d", "e1", "e2", "s", "u"]
     data = np.column_stack([traj.t] + [traj.column(c, i) for c in cols[1:3]] + [traj.x1d]
                            + [traj.column(c, i) for c in cols[4:]])
+    # repr of a Python float is what fmt writes for every float, nan and inf included
+    lines = [",".join(cols)] + [",".join(map(repr, row)) for row in data.tolist()]
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        fh.write(",".join(cols) + "\n")
-        for row in data.tolist():
-            fh.write(",".join(fmt(v) for v in row) + "\n")
+        fh.write("\n".join(lines) + "\n")
