@@ -15,9 +15,15 @@ compiled kernels of :mod:`ffntsm_cli.kernels` evaluate on floats.
 from __future__ import annotations
 
 import ast
+import functools
+import hashlib
+import importlib.metadata
+import json
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
@@ -240,17 +246,84 @@ class Expression:
 
     def compile(self, expr=None):
         """Vectorised numpy function of :attr:`variables` for ``expr`` (default: itself)."""
-        fn = self._lambdify(expr)
+        return _vectorised(self._lambdify(expr))
 
-        def evaluate(*args):
-            out = fn(*args)
-            if isinstance(out, np.ndarray) and out.dtype == float and all(
-                    a.shape == out.shape for a in args if isinstance(a, np.ndarray) and a.ndim):
-                return out  # the common case: already an array of the right shape
-            shape = np.broadcast(*[np.asarray(a) for a in args]).shape
-            return np.broadcast_to(np.asarray(out, dtype=float), shape).astype(float)
+    def derivative_texts(self, var: str, orders: tuple[int, ...]) -> tuple[str, ...] | None:
+        """:meth:`printed` of the derivatives of the given orders (0: the expression itself)
+        with respect to ``var``, or None when one of them is not a plain expression.
 
-        return evaluate
+        The texts are kept in a small cache next to the kernels (:func:`printed_cache_path`)
+        so that a run whose expressions were seen before never imports sympy (about 0.4 s).
+        A cached text is accepted only if :func:`kernel_expression` accepts it again.
+        """
+        path = printed_cache_path(self, var, orders)
+        try:
+            texts = tuple(json.loads(path.read_text(encoding="utf-8")))
+            if len(texts) == len(orders) and all(
+                    isinstance(x, str) and kernel_expression(x, self.variables) for x in texts):
+                return texts
+        except (OSError, ValueError, TypeError):
+            pass
+        texts = tuple(self.printed(self.derivative(var, k) if k else None) for k in orders)
+        if any(x is None for x in texts):
+            return None
+        tmp = path.with_name(f".{path.name}.{os.getpid()}")
+        try:
+            tmp.write_text(json.dumps(list(texts)), encoding="utf-8")
+            os.replace(tmp, path)
+        except OSError:  # an unwritable cache costs time, never a result
+            pass
+        return texts
+
+    def compile_text(self, text: str):
+        """Vectorised numpy function of :attr:`variables` evaluating a printed ``text``.
+
+        The names are bound as ``sympy.lambdify(modules="numpy")`` binds them, so the values
+        are those of :meth:`compile` bit for bit.
+        """
+        checked = kernel_expression(text, self.variables)
+        if checked is None:
+            raise ValueError(f"not a printed expression: {text!r}")
+        return _vectorised(eval(f"lambda {', '.join(self.variables)}: {checked}", _names()))
+
+
+def _vectorised(fn):
+    """``fn`` returning a float array of the broadcast shape of its arguments."""
+
+    def evaluate(*args):
+        out = fn(*args)
+        if isinstance(out, np.ndarray) and out.dtype == float and all(
+                a.shape == out.shape for a in args if isinstance(a, np.ndarray) and a.ndim):
+            return out  # the common case: already an array of the right shape
+        shape = np.broadcast(*[np.asarray(a) for a in args]).shape
+        return np.broadcast_to(np.asarray(out, dtype=float), shape).astype(float)
+
+    return evaluate
+
+
+def _names() -> dict:
+    """:data:`PRINTED_NAMES` bound to numpy's functions and constants (no builtins)."""
+    return {"__builtins__": {}, **{n: getattr(np, n) for n in PRINTED_NAMES}}
+
+
+def printed_cache_path(expression: Expression, var: str, orders: tuple[int, ...]) -> Path:
+    """The cache file of :meth:`Expression.derivative_texts`.
+
+    Its name hashes the expression, its variables, the orders, this module's source and
+    sympy's version, so a change to any of them prints the texts again.
+    """
+    from ffntsm_cli.kernels import cache_dir
+
+    try:
+        sympy_version = importlib.metadata.version("sympy")
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover - a dependency
+        sympy_version = "?"
+    h = hashlib.sha256(json.dumps([expression.source, expression.variables, var, list(orders),
+                                   sympy_version]).encode())
+    h.update(Path(__file__).read_bytes())
+    folder = cache_dir() / "expressions"
+    folder.mkdir(exist_ok=True)
+    return folder / f"{h.hexdigest()[:32]}.json"
 
 
 def kernel_expression(text: str, variables: tuple[str, ...]) -> str | None:
@@ -280,6 +353,31 @@ def kernel_expression(text: str, variables: tuple[str, ...]) -> str | None:
     return text
 
 
+@functools.lru_cache(maxsize=64)
+def reference_texts(source: str) -> tuple[str, str, str]:
+    """The printed ``x1d``, ``x1d'``, ``x1d''`` of a reference expression in ``t``.
+
+    Raises
+    ------
+    ExpressionError
+        When the expression is refused (:func:`check_expression`), or when it or one of its
+        two derivatives is not an ordinary function of ``t`` (``abs`` and ``sign`` give a
+        Dirac delta): the controllers need ``x1d''`` (eq. (16)).
+    """
+    ex = Expression.parse(source, ("t",))
+    texts = ex.derivative_texts("t", (0, 1, 2))
+    if texts is not None:
+        return texts
+    for order, name in ((0, "value"), (1, "first derivative"), (2, "second derivative")):
+        expr = ex.derivative("t", order) if order else ex.sympy
+        if ex.printed(expr) is None:
+            raise ExpressionError(
+                f"expression {source[:60]!r}: its {name} {str(expr)[:60]!r} is not an ordinary "
+                "function of t; the controllers need x1d, x1d' and x1d'' (eq. (16)), so use "
+                "a twice-differentiable reference")
+    raise AssertionError("unreachable: derivative_texts failed but every text printed")
+
+
 class Reference:
     """Desired trajectory ``x1d(t)`` with exact first and second derivatives.
 
@@ -290,10 +388,9 @@ class Reference:
     """
 
     def __init__(self, source: str):
-        self.expression = Expression.parse(source, ("t",))
-        self.value = self.expression.compile()
-        self.first = self.expression.compile(self.expression.derivative("t", 1))
-        self.second = self.expression.compile(self.expression.derivative("t", 2))
+        self.expression = ex = Expression.parse(source, ("t",))
+        self.value, self.first, self.second = (
+            ex.compile_text(x) for x in reference_texts(ex.source))
 
     def __call__(self, t):
         """``(x1d, x1d', x1d'')`` at times ``t`` (array)."""
@@ -310,8 +407,10 @@ class Disturbance:
     """
 
     def __init__(self, source: str):
-        self.expression = Expression.parse(source, ("t", "x1", "x2"))
-        self._fn = self.expression.compile()
+        self.expression = ex = Expression.parse(source, ("t", "x1", "x2"))
+        texts = ex.derivative_texts("t", (0,))
+        self._printed = texts[0] if texts is not None else None
+        self._fn = ex.compile() if texts is None else ex.compile_text(texts[0])
 
     def __call__(self, t, x1, x2):
         """``d`` evaluated elementwise."""
@@ -323,13 +422,10 @@ class Disturbance:
         text = self.kernel_source()
         if text is None:
             return None
-        names = {n: getattr(np, {"abs": "absolute", "arcsin": "arcsin"}.get(n, n))
-                 for n in PRINTED_NAMES}
+        names = {**_names(), "float": float}
         return eval(f"lambda t, x1, x2: float({text})", names)  # checked by kernel_expression
 
     def kernel_source(self) -> str | None:
         """The printed expression of ``d(t, x1, x2)`` for a compiled kernel, or None (see
         :meth:`Expression.printed`)."""
-        if not hasattr(self, "_printed"):
-            self._printed = self.expression.printed()
         return self._printed

@@ -71,3 +71,67 @@ def test_kernel_source_is_the_printed_numpy_expression():
     assert Disturbance("asin(x1) + e**t").kernel_source() == "exp(t) + arcsin(x1)"
     for text in ("__import__('os')", "x1.real", "open(t)", "sin(x1, x2)", "[t]", "'a'"):
         assert kernel_expression(text, ("t", "x1", "x2")) is None, text
+
+
+EXPRESSIONS = ["sin(0.5*pi*t)", "e**t - t", "sqrt(1 + t**2) * tanh(3*t)",
+               "exp(-t) * log(2 + t) - atan(t)/7", "2.5", "cosh(t)**2 / (1 + t)"]
+
+
+@pytest.mark.parametrize("text", EXPRESSIONS)
+def test_printed_texts_evaluate_like_lambdify_bit_for_bit(text, tmp_path, monkeypatch):
+    monkeypatch.setenv("FFNTSM_KERNEL_CACHE", str(tmp_path))
+    ex = Reference(text).expression
+    t = np.linspace(0.0, 3.0, 301)
+    texts = ex.derivative_texts("t", (0, 1, 2))
+    assert texts is not None
+    for order, printed in zip((0, 1, 2), texts, strict=True):
+        exact = ex.compile(ex.derivative("t", order) if order else None)(t)
+        np.testing.assert_array_equal(ex.compile_text(printed)(t), exact)
+
+
+def test_reference_without_second_derivative_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setenv("FFNTSM_KERNEL_CACHE", str(tmp_path))
+    with pytest.raises(ExpressionError, match=r"second derivative '2\*DiracDelta\(t - 1\)' is "
+                                              r"not an ordinary function of t"):
+        Reference("abs(t - 1)")
+    with pytest.raises(ExpressionError, match="first derivative"):
+        Reference("sign(t)")
+
+
+def test_cached_reference_does_not_import_sympy(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import sys; from ffntsm_cli.signals import Reference, Disturbance; "
+            "r = Reference('sin(0.5*pi*t)'); d = Disturbance('sin(10*x1) + cos(x2)'); "
+            "print('sympy' in sys.modules, r(0.25)[2], d.kernel_source())")
+    env = {"FFNTSM_KERNEL_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    cold, warm = (subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                                 text=True, check=True).stdout.split(" ", 2) for _ in range(2))
+    assert cold[0] == "True" and warm[0] == "False"
+    assert cold[1:] == warm[1:]
+    assert float(warm[1]) == -(0.5 * np.pi) ** 2 * np.sin(0.125 * np.pi)
+
+
+def test_tampered_cache_entry_is_printed_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("FFNTSM_KERNEL_CACHE", str(tmp_path))
+    from ffntsm_cli.signals import printed_cache_path
+
+    ex = Reference("cos(t)").expression
+    path = printed_cache_path(ex, "t", (0, 1, 2))
+    path.write_text('["__import__(\'os\').getcwd()", "t", "t"]')
+    assert Reference("cos(t)").expression.derivative_texts("t", (0, 1, 2)) == (
+        "cos(t)", "-sin(t)", "-cos(t)")
+    with pytest.raises(ValueError, match="not a printed expression"):
+        ex.compile_text("__import__('os')")
+
+
+def test_unwritable_cache_still_gives_the_values(tmp_path, monkeypatch):
+    monkeypatch.setenv("FFNTSM_KERNEL_CACHE", str(tmp_path))
+    (tmp_path / "expressions").mkdir()
+    (tmp_path / "expressions").chmod(0o500)
+    try:
+        x, dx, ddx = Reference("t**3")(np.array([2.0]))
+    finally:
+        (tmp_path / "expressions").chmod(0o700)
+    assert (x[0], dx[0], ddx[0]) == (8.0, 12.0, 12.0)

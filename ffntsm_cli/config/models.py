@@ -15,7 +15,7 @@ from pydantic import Field, ValidationError, field_validator, model_serializer, 
 from ffntsm_cli import registry
 from ffntsm_cli.errors import ExpressionError
 from ffntsm_cli.params import Number, Strict, positive
-from ffntsm_cli.signals import check_expression
+from ffntsm_cli.signals import check_expression, reference_texts
 
 FigureKind = Literal["tracking_error", "states", "phase", "control"]
 #: Minimum number of steps a horizon must hold.
@@ -128,10 +128,11 @@ class OutputConfig(Strict):
     timeseries: bool = True
 
 
-def _expression(variables):
+def _expression(check_fn):
+    """A field validator running ``check_fn(text)`` (an ExpressionError becomes its message)."""
     def check(v):
         try:
-            check_expression(v, variables)
+            check_fn(v)
         except ExpressionError as exc:
             raise ValueError(str(exc)) from None
         return v.strip()
@@ -288,8 +289,12 @@ def experiment_model():
         evidence: EvidenceConfig | None = None
         sweep: SweepConfig | None = None
 
-        _ref = field_validator("reference")(_expression(("t",)))
-        _dist = field_validator("disturbance")(_expression(("t", "x1", "x2")))
+        # a reference must also have x1d' and x1d'' (eq. (16))
+        _ref = field_validator("reference")(_expression(
+            lambda v: reference_texts(v.strip()) if isinstance(v, str) else check_expression(
+                v, ("t",))))
+        _dist = field_validator("disturbance")(_expression(
+            lambda v: check_expression(v, ("t", "x1", "x2"))))
 
         @field_validator("controllers")
         @classmethod
