@@ -383,26 +383,31 @@ def render(result: dict, console) -> None:
     from rich.table import Table
 
     single = result["single"]
-    table = Table(title="Simulation 2, proposed controller, RK4, dt = 1e-4 (times per 10 s of "
-                        "simulated time; states and TV(u) at each method's horizon, compared "
-                        "with ffntsm's sampled and continuous-u runs at the same time)")
+    speed = Table(title="Simulation 2, proposed controller, RK4, dt = 1e-4: time per 10 s of "
+                        "simulated time")
     for head in ("method", "horizon (s)", "wall (s)", "per 10 s (s)", "ratio to ffntsm",
-                 "final x1", "final x2", "|dx| vs ffntsm", "|dx| vs continuous", "TV(u)",
-                 "TV ffntsm", "note"):
-        table.add_column(head, justify="left" if head in ("method", "note") else "right")
+                 "note"):
+        speed.add_column(head, justify="left" if head in ("method", "note") else "right")
+    agree = Table(title="Agreement at each method's horizon with ffntsm's sampled-u and "
+                        "continuous-u runs")
+    for head in ("method", "final x1", "final x2", "|dx| vs ffntsm", "|dx| vs continuous",
+                 "TV(u)", "TV ffntsm"):
+        agree.add_column(head, justify="left" if head == "method" else "right")
     for row in result["rows"]:
         ratio = row.per_10s / single.per_10s if math.isfinite(row.per_10s) else math.nan
+        speed.add_row(row.method, f"{row.horizon:g}", f"{row.seconds:.3g}", _g(row.per_10s),
+                      _g(ratio), row.note)
         fin = np.array(row.final)
-        d1 = d2 = tv_ref = math.nan
-        if np.all(np.isfinite(fin)):
-            (x_s, tv_ref), (x_c, _) = (at_horizon(result[k], row.horizon)
-                                       for k in ("sampled", "continuous"))
-            d1 = float(np.max(np.abs(fin - np.array(x_s))))
-            d2 = float(np.max(np.abs(fin - np.array(x_c))))
-        table.add_row(row.method, f"{row.horizon:g}", f"{row.seconds:.3g}", _g(row.per_10s),
-                      _g(ratio), _g(row.final[0], 8), _g(row.final[1], 8), _g(d1, 2),
-                      _g(d2, 2), _g(row.tv, 6), _g(tv_ref, 6), row.note)
-    console.print(table)
+        if not np.all(np.isfinite(fin)):
+            continue
+        (x_s, tv_ref), (x_c, _) = (at_horizon(result[k], row.horizon)
+                                   for k in ("sampled", "continuous"))
+        agree.add_row(row.method, _g(row.final[0], 8), _g(row.final[1], 8),
+                      _g(float(np.max(np.abs(fin - np.array(x_s)))), 2),
+                      _g(float(np.max(np.abs(fin - np.array(x_c)))), 2), _g(row.tv, 6),
+                      _g(tv_ref, 6))
+    console.print(speed)
+    console.print(agree)
     goals = Table(title="Targets")
     for head in ("target", "measured", "goal", "met"):
         goals.add_column(head)
@@ -432,14 +437,17 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
           no_sweep: Annotated[bool, typer.Option("--no-sweep",
                                                  help="Skip the 10^4 sweep.")] = False) -> None:
     """Time the engine on the paper's Simulation 2 against python-control, scipy and plain
-    Python (python-control: pip install 'ffntsm_cli[bench]')."""
+    Python (python-control: pip install 'ffntsm_cli\\[bench]')."""
     from rich.console import Console
 
     err = Console(stderr=True)
+    console = Console()
+    if not console.is_terminal:  # a file or a pipe: keep the tables' rows on one line
+        console = Console(width=150)
     result = run_bench(Sizes.quick() if quick else Sizes(), control=not no_control,
                        scipy=not no_scipy, sweep=not no_sweep,
                        log=lambda m: err.print(m, highlight=False))
-    render(result, Console())
+    render(result, console)
 
 
 def main() -> None:
