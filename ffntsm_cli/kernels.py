@@ -35,14 +35,14 @@ import hashlib
 import importlib.util
 import os
 import sys
-import tempfile
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from pathlib import Path
 
 import numpy as np
 
-from ffntsm_cli import jit
+from ffntsm_cli import cache, jit
+from ffntsm_cli.cache import CACHE_ENV, cache_dir  # noqa: F401 - part of this module's API
 from ffntsm_cli.jit import jitable
 from ffntsm_cli.steps import (
     ABORTED,
@@ -69,8 +69,6 @@ _STATUS = OUT_FIELDS.index("status")
 #: Signals recorded by :func:`drive` in record mode, in the order of ``rec``.
 REC_FIELDS = ("x1", "x2", "e1", "e2", "s", "u")
 
-#: Environment variable naming the kernel cache directory.
-CACHE_ENV = "FFNTSM_KERNEL_CACHE"
 #: Environment variable capping the worker threads (default: the usable cores).
 THREADS_ENV = "FFNTSM_THREADS"
 #: A single trajectory of at most this many steps runs in the calling thread.
@@ -280,25 +278,6 @@ _LOADED: dict[tuple, object] = {}
 _FAILED: dict[tuple, str] = {}
 
 
-def cache_dir() -> Path:
-    """Where generated kernel modules and numba's cache live (created when missing)."""
-    env = os.environ.get(CACHE_ENV)
-    if env:
-        base = Path(env)
-    else:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        base = (Path(xdg) if xdg else Path.home() / ".cache") / "ffntsm" / "kernels"
-    try:
-        base.mkdir(parents=True, exist_ok=True)
-        if os.access(base, os.W_OK):
-            return base
-    except OSError:
-        pass
-    base = Path(tempfile.gettempdir()) / f"ffntsm-kernels-{os.getuid()}"
-    base.mkdir(parents=True, exist_ok=True)
-    return base
-
-
 def threads() -> int:
     """Worker threads for a batch: ``$FFNTSM_THREADS`` or the cores this process may use."""
     env = os.environ.get(THREADS_ENV, "").strip()
@@ -394,6 +373,9 @@ def _import(name: str, src: str):
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(src, encoding="utf-8")
         os.replace(tmp, path)
+        cache.prune()  # a new kernel: the time to drop the ones unused for a month
+    else:
+        cache.touch(path)
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module

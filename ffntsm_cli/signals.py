@@ -256,11 +256,14 @@ class Expression:
         so that a run whose expressions were seen before never imports sympy (about 0.4 s).
         A cached text is accepted only if :func:`kernel_expression` accepts it again.
         """
+        from ffntsm_cli.cache import touch
+
         path = printed_cache_path(self, var, orders)
         try:
             texts = tuple(json.loads(path.read_text(encoding="utf-8")))
             if len(texts) == len(orders) and all(
                     isinstance(x, str) and kernel_expression(x, self.variables) for x in texts):
+                touch(path)
                 return texts
         except (OSError, ValueError, TypeError):
             pass
@@ -312,7 +315,7 @@ def printed_cache_path(expression: Expression, var: str, orders: tuple[int, ...]
     Its name hashes the expression, its variables, the orders, this module's source and
     sympy's version, so a change to any of them prints the texts again.
     """
-    from ffntsm_cli.kernels import cache_dir
+    from ffntsm_cli.cache import cache_dir
 
     try:
         sympy_version = importlib.metadata.version("sympy")
