@@ -81,7 +81,8 @@ def validate(config: ConfigArg, set_: SetOpt = None) -> None:
 
 @app.command("list")
 def list_plugins() -> None:
-    """List the installed plants and controllers with their parameters and defaults."""
+    """List the installed plants and controllers (with their parameters and defaults) and
+    the report plugins."""
     from ffntsm_cli import registry
 
     try:
@@ -102,6 +103,12 @@ def list_plugins() -> None:
                     fields.append(f"{key}={shown}")
                 table.add_row(name, f"{cls.__module__}:{cls.__name__}", ", ".join(fields))
             out.print(table)
+        table = Table(title=f"reports ({registry.REPORTS})")
+        for head in ("name", "class", "writes"):
+            table.add_column(head)
+        for name, cls in registry.plugins(registry.REPORTS).items():
+            table.add_row(name, f"{cls.__module__}:{cls.__name__}", cls.writes)
+        out.print(table)
     except FfntsmError as exc:
         _fail(exc)
 

@@ -23,6 +23,7 @@ from ffntsm_cli.errors import FfntsmError
 
 PLANTS = "ffntsm.plants"
 CONTROLLERS = "ffntsm.controllers"
+REPORTS = "ffntsm.reports"
 
 
 @cache
@@ -32,7 +33,7 @@ def plugins(group: str) -> dict[str, type]:
     Parameters
     ----------
     group : str
-        ``"ffntsm.plants"`` or ``"ffntsm.controllers"``.
+        ``"ffntsm.plants"``, ``"ffntsm.controllers"`` or ``"ffntsm.reports"``.
 
     Returns
     -------

@@ -22,7 +22,7 @@ from ffntsm_cli import registry
 from ffntsm_cli.config import load_experiment
 from ffntsm_cli.errors import FfntsmError, SimulationError
 from ffntsm_cli.metrics import compute_metrics
-from ffntsm_cli.report import figures as figs
+from ffntsm_cli.report.base import RunOutputs
 from ffntsm_cli.report.manifest import write_manifest
 from ffntsm_cli.report.tables import write_csv, write_timeseries
 from ffntsm_cli.signals import Disturbance, Reference
@@ -159,6 +159,10 @@ def _resolved_yaml(experiment) -> str:
 def write_outputs(tmp: Path, experiment, built, trajs, rows) -> None:
     """Write every output file of a run into ``tmp`` (manifest excluded).
 
+    metrics.csv, the time series and the resolved config are written here; everything else
+    (figures, the paper's tables, the evidence) by the report plugins that want the experiment
+    (:mod:`ffntsm_cli.report.base`), in the order of their names.
+
     ``built`` is the ``(plant, reference, disturbance, controllers)`` tuple of :func:`build`.
     """
     plant, reference, disturbance, controllers = built
@@ -168,30 +172,10 @@ def write_outputs(tmp: Path, experiment, built, trajs, rows) -> None:
         for label, tr in trajs.items():
             write_timeseries(tmp / "timeseries" / f"{label}.csv", tr)
     (tmp / "config.resolved.yaml").write_text(_resolved_yaml(experiment), encoding="utf-8")
-    ok = [trajs[c.label] for c in controllers if c.label in trajs]
-    if ok and experiment.output.figures:
-        (tmp / "figures").mkdir()
-        names = display_names(controllers)
-        for kind, fname in experiment.output.figures.items():
-            figs.save(figs.build(kind, ok, plant, names), tmp / "figures" / fname)
-    if experiment.paper == "simulation1":
-        from ffntsm_cli.report import sim1
-
-        sim1.write_simulation1(tmp, experiment, trajs)
-    if experiment.evidence is not None:
-        from ffntsm_cli.report import evidence
-
-        evidence.write_evidence(tmp, experiment, plant, reference, disturbance, controllers)
-    if experiment.paper == "simulation2":
-        from ffntsm_cli.report import paper
-
-        paper.write_comparison(tmp, experiment, plant, reference, disturbance, controllers,
-                               trajs, rows)
-
-
-def display_names(controllers) -> dict[str, str]:
-    """Label -> name shown in figures and tables."""
-    return {c.label: c.label for c in controllers}
+    run = RunOutputs(tmp, experiment, plant, reference, disturbance, controllers, trajs, rows)
+    for report in registry.plugins(registry.REPORTS).values():
+        if report.wants(experiment):
+            report.write(run)
 
 
 def run_dir_for(experiment, out: str | Path | None) -> Path:

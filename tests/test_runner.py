@@ -75,3 +75,43 @@ def test_one_failed_controller_does_not_stop_the_comparison(tmp_path):
     assert metrics[2].startswith("li,li,user,ok,")
     for name in ("table2.csv", "table3.csv", "claims.csv", "REPRODUCTION.md"):
         assert (tmp_path / "r" / name).is_file()
+
+
+def test_report_plugins_are_the_entry_points_and_a_third_party_one_runs(short_config, tmp_path,
+                                                                        monkeypatch):
+    from importlib.metadata import entry_points
+
+    from ffntsm_cli import registry
+    from ffntsm_cli.report.base import Report
+
+    declared = {ep.name: ep.value for ep in entry_points(group=registry.REPORTS)}
+    assert declared == {"figures": "ffntsm_cli.report.figures:FiguresReport",
+                        "simulation1": "ffntsm_cli.report.sim1:Simulation1Report",
+                        "simulation2": "ffntsm_cli.report.paper:Simulation2Report",
+                        "evidence": "ffntsm_cli.report.evidence:EvidenceReport"}
+    seen = []
+
+    class Peak(Report):
+        writes = "peak.txt"
+
+        @classmethod
+        def wants(cls, experiment):
+            return experiment.name == "short"
+
+        @classmethod
+        def write(cls, run):
+            seen.append(sorted(run.trajs))
+            peak = max(abs(r["max_abs_u"]) for r in run.rows)
+            (run.directory / "peak.txt").write_text(f"{peak!r}\n")
+
+    builtin = registry.plugins
+
+    def with_peak(group):
+        found = builtin(group)
+        return {**found, "peak": Peak} if group == registry.REPORTS else found
+
+    monkeypatch.setattr(registry, "plugins", with_peak)
+    res = run_experiment(short_config, out=tmp_path / "r")
+    assert seen == [["proposed"]]
+    assert float((res.run_dir / "peak.txt").read_text()) == res.rows[0]["max_abs_u"]
+    assert (res.run_dir / "figures").is_dir()  # the built-in figures report ran as well

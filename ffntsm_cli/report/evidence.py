@@ -40,6 +40,7 @@ from matplotlib.figure import Figure
 from ffntsm_cli import bounds as B
 from ffntsm_cli.adaptive import HORIZON, SETTLED, Band, BatchResult, settling_batch
 from ffntsm_cli.errors import SimulationError
+from ffntsm_cli.report.base import Report, RunOutputs
 from ffntsm_cli.report.figures import save
 from ffntsm_cli.report.tables import fmt, write_csv
 from ffntsm_cli.simulate import simulate
@@ -339,3 +340,18 @@ def write_evidence(run_dir: Path, experiment, plant, reference, disturbance,
     save(settling_figure(r, evidence, cfg.t_max), run_dir / FIGURE)
     (run_dir / REPORT).write_text(report_text(experiment, rows, fixed), encoding="utf-8")
 
+
+
+class EvidenceReport(Report):
+    """The fixed-time evidence of an ``evidence:`` section: worst settling time vs bound."""
+
+    writes = f"{TABLE}, {FIXED}, {FIGURE}, {REPORT} (evidence: section)"
+
+    @classmethod
+    def wants(cls, experiment) -> bool:
+        return experiment.evidence is not None
+
+    @classmethod
+    def write(cls, run: RunOutputs) -> None:
+        write_evidence(run.directory, run.experiment, run.plant, run.reference,
+                       run.disturbance, run.controllers)

@@ -14,6 +14,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from ffntsm_cli.report import plots
+from ffntsm_cli.report.base import Report, RunOutputs
 
 PANEL = "abcdefghijklmnopqrstuvwxyz"
 #: Margins in inches: left (y label and ticks), right, bottom (x label), top (title), and
@@ -116,3 +117,23 @@ def build(kind: str, trajs, plant, controllers: dict[str, str]):
 def save(fig, path: Path) -> None:
     """Save a figure as PNG without a timestamp or software version in its metadata."""
     fig.savefig(path, dpi=110, metadata={"Software": None})
+
+
+class FiguresReport(Report):
+    """The figures named in ``output.figures`` (the layouts of the paper's Figures 3-6)."""
+
+    writes = "figures/<output.figures>.png: tracking error, states, phase, control"
+
+    @classmethod
+    def wants(cls, experiment) -> bool:
+        return bool(experiment.output.figures)
+
+    @classmethod
+    def write(cls, run: RunOutputs) -> None:
+        ok = [run.trajs[c.label] for c in run.controllers if c.label in run.trajs]
+        if not ok:
+            return
+        (run.directory / "figures").mkdir()
+        names = {c.label: c.label for c in run.controllers}
+        for kind, fname in run.experiment.output.figures.items():
+            save(build(kind, ok, run.plant, names), run.directory / "figures" / fname)

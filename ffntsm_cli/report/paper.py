@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ffntsm_cli import analysis, paper
 from ffntsm_cli.bounds import theorem2_tmax
+from ffntsm_cli.report.base import Report, RunOutputs
 from ffntsm_cli.report.tables import fmt, write_csv
 
 TABLE2_COLUMNS = ["controller", "label", "type", "source", "convergence_time",
@@ -329,4 +330,21 @@ def write_comparison(directory: Path, experiment, plant, reference, disturbance,
     (directory / "REPRODUCTION.md").write_text(text, encoding="utf-8")
 
 
-__all__ = ["write_comparison", "table_rows", "claims", "fmt"]
+class Simulation2Report(Report):
+    """The paper's Simulation 2 (``paper: simulation2``): Tables 2-3, claims, readings and
+    REPRODUCTION.md."""
+
+    writes = "table2.csv, table3.csv, claims.csv, readings.csv, REPRODUCTION.md " \
+             "(paper: simulation2)"
+
+    @classmethod
+    def wants(cls, experiment) -> bool:
+        return experiment.paper == "simulation2"
+
+    @classmethod
+    def write(cls, run: RunOutputs) -> None:
+        write_comparison(run.directory, run.experiment, run.plant, run.reference,
+                         run.disturbance, run.controllers, run.trajs, run.rows)
+
+
+__all__ = ["Simulation2Report", "write_comparison", "table_rows", "claims", "fmt"]

@@ -20,6 +20,7 @@ import numpy as np
 from ffntsm_cli import bounds as B
 from ffntsm_cli.config.models import case_plant, case_run_label
 from ffntsm_cli.metrics import convergence_time
+from ffntsm_cli.report.base import Report, RunOutputs
 from ffntsm_cli.report.bound_plots import convergence_figure
 from ffntsm_cli.report.figures import save
 from ffntsm_cli.report.tables import write_csv
@@ -83,3 +84,17 @@ def write_simulation1(run_dir: Path, experiment, trajs) -> None:
                f"m2 = {_frac(p.m2)}") for label, p, tr in runs]
     if curves:
         save(convergence_figure(curves), run_dir / FIGURE)
+
+
+class Simulation1Report(Report):
+    """The paper's Simulation 1 (``paper: simulation1``): Figure 2 and its table."""
+
+    writes = f"{TABLE}, {FIGURE} (paper: simulation1)"
+
+    @classmethod
+    def wants(cls, experiment) -> bool:
+        return experiment.paper == "simulation1"
+
+    @classmethod
+    def write(cls, run: RunOutputs) -> None:
+        write_simulation1(run.directory, run.experiment, run.trajs)
