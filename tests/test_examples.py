@@ -1,0 +1,100 @@
+"""Every example under examples/ runs, and what it shows holds.
+
+The plugin example is made importable the way ``pip install`` would make it: a ``.dist-info``
+directory with the entry points declared in its own pyproject.toml, on ``PYTHONPATH``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+
+from .conftest import ROOT
+
+EXAMPLES = ROOT / "examples"
+PLUGIN = EXAMPLES / "custom_controller"
+
+
+@pytest.fixture
+def plugin_env(tmp_path):
+    """Environment in which the example plugin is installed (entry points included)."""
+    meta = tomllib.loads((PLUGIN / "pyproject.toml").read_text())
+    project = meta["project"]
+    dist = tmp_path / "site" / (f"{project['name'].replace('-', '_')}-{project['version']}"
+                                ".dist-info")
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\n"
+                                   f"Version: {project['version']}\n")
+    lines = []
+    for group, eps in project["entry-points"].items():
+        lines.append(f"[{group}]")
+        lines += [f"{name} = {value}" for name, value in eps.items()]
+    (dist / "entry_points.txt").write_text("\n".join(lines) + "\n")
+    path = os.pathsep.join([str(tmp_path / "site"), str(PLUGIN), str(ROOT)])
+    return {**os.environ, "PYTHONPATH": path}
+
+
+def _ffntsm(env, *args):
+    return subprocess.run([sys.executable, "-m", "ffntsm_cli", *map(str, args)], env=env,
+                          capture_output=True, text=True, cwd=ROOT)
+
+
+def test_plugin_is_listed_and_its_compare_config_runs(plugin_env, tmp_path):
+    listed = _ffntsm(plugin_env, "list")
+    assert listed.returncode == 0 and "linear_smc" in listed.stdout
+    res = _ffntsm(plugin_env, "run", PLUGIN / "compare.yaml", "--out", tmp_path / "r")
+    assert res.returncode == 0, res.stderr
+    rows = {r["label"]: r for r in csv.DictReader(open(tmp_path / "r" / "metrics.csv"))}
+    assert [rows[k]["status"] for k in ("proposed", "linear_smc")] == ["ok", "ok"]
+    assert float(rows["linear_smc"]["convergence_time"]) < 5.0
+    assert rows["linear_smc"]["t_max"] == "nan"  # an asymptotic law: no settling-time bound
+    assert math.isfinite(float(rows["proposed"]["t_max"]))
+    assert (tmp_path / "r" / "figures" / "control.png").stat().st_size > 0
+
+
+def test_plugin_law_gives_the_exponential_decay_of_its_surface(plugin_env, tmp_path):
+    """Started on s = 0 without disturbance, e1(t) = e1(0) exp(-c t) (the surface's ODE)."""
+    c, e10 = 1.5, 0.8
+    cfg = tmp_path / "decay.yaml"
+    cfg.write_text(f"""\
+name: decay
+plant: {{type: double_integrator}}
+reference: "0"
+disturbance: "0"
+initial_state: {{x1: {e10}, x2: {-c * e10}}}
+controllers:
+  - {{type: linear_smc, label: smc, c: {c}, k: 2, phi: 0.05}}
+simulation: {{dt: 0.001, t_final: 4, control_update: continuous}}
+output: {{figures: {{}}}}
+""")
+    res = _ffntsm(plugin_env, "run", cfg, "--out", tmp_path / "d")
+    assert res.returncode == 0, res.stderr
+    data = np.genfromtxt(tmp_path / "d" / "timeseries" / "smc.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(data["e1"], e10 * np.exp(-c * data["t"]), rtol=1e-9, atol=1e-14)
+    assert np.max(np.abs(data["s"])) < 1e-12
+
+
+def test_design_for_budget_meets_the_budget(tmp_path):
+    res = subprocess.run([sys.executable, str(EXAMPLES / "design_for_budget.py"), "2.5"],
+                         capture_output=True, text=True, cwd=tmp_path,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert res.returncode == 0, res.stderr
+    bound, measured = _numbers(res.stdout)
+    assert math.isclose(bound, 2.5, rel_tol=1e-6)
+    assert 0.0 < measured <= bound
+    assert "within the bound" in res.stdout
+
+
+def _numbers(text: str) -> tuple[float, float]:
+    """``(bound, measured)`` from the example's last line."""
+    line = text.strip().splitlines()[-1]
+    bound = float(line.split("bound ")[1].split(" s")[0])
+    measured = float(line.split("measured convergence ")[1].split(" s")[0])
+    return bound, measured
