@@ -10,6 +10,8 @@ sampled-data control. In one run on one machine it times:
   yardstick of the "at most 2x" target;
 * ffntsm, a batch of 10^4 initial states without a record (trajectory-steps per second);
 * an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
+* ``ffntsm run configs/sip_compare.yaml`` as a whole process (imports, four controllers,
+  tables, figures), cold (an empty kernel cache: every kernel compiled) and warm;
 * python-control (``nlsys`` + ``input_output_response``, default tolerances and
   ``rtol = 1e-6``), scipy ``solve_ivp`` (RK45, LSODA, ``rtol = 1e-6``) and a plain-Python RK4
   loop, each written as a user would, calling ffntsm's pure law and plant functions.
@@ -24,9 +26,13 @@ from __future__ import annotations
 import math
 import os
 import resource
+import subprocess
+import sys
+import tempfile
 import time
 import tracemalloc
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Annotated
 
 import numpy as np
@@ -180,17 +186,47 @@ def _grid(reference, dt, horizon):
     return n, r
 
 
+def find_config(name: str = "sip_compare.yaml") -> Path | None:
+    """``configs/<name>`` of the repository this package runs from, else of the current
+    directory (None when neither has it)."""
+    for base in (Path(__file__).resolve().parents[1], Path.cwd()):
+        if (base / "configs" / name).is_file():
+            return base / "configs" / name
+    return None
+
+
+def time_run(config: Path, cache: Path, out: Path) -> float:
+    """Wall seconds of ``python -m ffntsm_cli run CONFIG --out OUT --force`` as a new
+    process, with the kernel cache at ``cache``.
+
+    Raises
+    ------
+    RuntimeError
+        When the run fails (its last stderr line).
+    """
+    env = {**os.environ, "FFNTSM_KERNEL_CACHE": str(cache)}
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "ffntsm_cli", "run", str(config), "--out",
+                          str(out), "--force"], env=env, capture_output=True, text=True)
+    sec = time.perf_counter() - t0
+    if res.returncode != 0:
+        last = (res.stderr.strip().splitlines() or ["(no output)"])[-1]
+        raise RuntimeError(f"ffntsm run {config} failed: {last}")
+    return sec
+
+
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
-              sweep: bool = True, log=print) -> dict:
+              sweep: bool = True, run_command: bool = True, log=print) -> dict:
     """Run the bench and return its measurements (see the module docstring).
 
     Parameters
     ----------
     sizes : Sizes, optional
         Horizons and batch sizes (default: the full bench).
-    control, scipy, sweep : bool
+    control, scipy, sweep, run_command : bool
         Include python-control (skipped with a note when it is not installed), scipy, the
-        initial-condition sweep.
+        initial-condition sweep, the timing of ``ffntsm run configs/sip_compare.yaml``
+        (skipped with a note when the configs are not found).
     log : callable
         Progress lines.
 
@@ -358,6 +394,21 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
                             note=f"{one:.2f} s per trajectory, extrapolated"))
             targets.append(("IC sweep speed-up over python-control", ratio, ">= 100",
                             ratio >= 100))
+    # -- the main job as a whole process ----------------------------------------------------
+    config = find_config() if run_command else None
+    if run_command and config is None:
+        log("configs/sip_compare.yaml not found (run the bench from the repository): the "
+            "`ffntsm run` timing is skipped")
+    if config is not None:
+        with tempfile.TemporaryDirectory() as tmp:
+            cold = time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
+            warm = min(time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
+                       for _ in range(max(2, z.repeat)))
+        rows.append(Row("ffntsm run configs/sip_compare.yaml, cold", 10.0, cold, math.nan,
+                        note="a new process, empty kernel cache: 4 kernels compiled"))
+        rows.append(Row("ffntsm run configs/sip_compare.yaml, warm", 10.0, warm, math.nan,
+                        note="a new process, kernels cached (best of the reruns)"))
+        targets.append(("ffntsm run sip_compare.yaml warm (s)", warm, "<= 3", warm <= 3.0))
     memory["process peak RSS"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return {"load": (load0, os.getloadavg()), "rows": rows, "targets": targets,
             "memory": memory, "single": single, "continuous_final": cont_final,
@@ -435,7 +486,10 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
                                                    help="Skip python-control.")] = False,
           no_scipy: Annotated[bool, typer.Option("--no-scipy", help="Skip scipy.")] = False,
           no_sweep: Annotated[bool, typer.Option("--no-sweep",
-                                                 help="Skip the 10^4 sweep.")] = False) -> None:
+                                                 help="Skip the 10^4 sweep.")] = False,
+          no_run: Annotated[bool, typer.Option(
+              "--no-run", help="Skip timing `ffntsm run configs/sip_compare.yaml`.")] = False,
+          ) -> None:
     """Time the engine on the paper's Simulation 2 against python-control, scipy and plain
     Python (python-control: pip install 'ffntsm_cli\\[bench]')."""
     from rich.console import Console
@@ -445,7 +499,7 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
     if not console.is_terminal:  # a file or a pipe: keep the tables' rows on one line
         console = Console(width=150)
     result = run_bench(Sizes.quick() if quick else Sizes(), control=not no_control,
-                       scipy=not no_scipy, sweep=not no_sweep,
+                       scipy=not no_scipy, sweep=not no_sweep, run_command=not no_run,
                        log=lambda m: err.print(m, highlight=False))
     render(result, console)
 

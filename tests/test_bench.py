@@ -8,7 +8,7 @@ import pytest
 from rich.console import Console
 from typer.testing import CliRunner
 
-from ffntsm_cli.bench import Sizes, at_horizon, render, run_bench
+from ffntsm_cli.bench import Sizes, at_horizon, find_config, render, run_bench, time_run
 from ffntsm_cli.cli import app
 
 HAVE_CONTROL = importlib.util.find_spec("control") is not None
@@ -16,7 +16,7 @@ HAVE_CONTROL = importlib.util.find_spec("control") is not None
 
 @pytest.fixture(scope="module")
 def result():
-    return run_bench(Sizes.tiny(), control=HAVE_CONTROL, log=lambda m: None)
+    return run_bench(Sizes.tiny(), control=HAVE_CONTROL, run_command=False, log=lambda m: None)
 
 
 def _row(result, start):
@@ -59,3 +59,13 @@ def test_targets_and_memory_are_reported(result):
 def test_bench_command_is_registered():
     res = CliRunner().invoke(app, ["bench", "--help"])
     assert res.exit_code == 0 and "--quick" in res.output
+
+
+def test_the_run_timing_runs_a_new_process_and_fills_the_cache(short_config, tmp_path):
+    assert find_config() is not None and find_config().name == "sip_compare.yaml"
+    seconds = time_run(short_config, tmp_path / "cache", tmp_path / "run")
+    assert seconds > 0 and (tmp_path / "run" / "manifest.json").is_file()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: [")
+    with pytest.raises(RuntimeError, match="failed"):
+        time_run(bad, tmp_path / "cache", tmp_path / "run2")
