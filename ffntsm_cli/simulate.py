@@ -107,6 +107,11 @@ class Summary:
         Convergence times of ``|e1|`` into ``threshold`` (NaN when never / not at the end).
     tv, effort_l2_samples, effort_l2_integral, max_abs_u : ndarray
         TV (41) and effort of ``u`` on the selected samples; ``max |u|`` over all samples.
+    iae, ise, itae : ndarray
+        Integrals of ``|e1|``, ``e1^2`` and ``t |e1|`` over the record (trapezoidal rule).
+    steady : dict
+        ``{mode: (rms, max)}`` for ``first_entry`` and ``last_exit``: RMS and max of ``|e1|``
+        over the samples at or after that convergence time (NaN when there is none).
     status : ndarray of int
         0 when the trajectory ran to the end, else a fault code of :mod:`ffntsm_cli.steps`.
     fault_time : ndarray
@@ -128,14 +133,20 @@ class Summary:
     effort_l2_samples: np.ndarray
     effort_l2_integral: np.ndarray
     max_abs_u: np.ndarray
+    iae: np.ndarray
+    ise: np.ndarray
+    itae: np.ndarray
+    steady: dict
     status: np.ndarray
     fault_time: np.ndarray
     reasons: list
     threshold: float
     info: dict = field(default_factory=dict)
 
-    METRICS = ("first_entry_time", "last_exit_time", "tv", "effort_l2_samples",
-               "effort_l2_integral", "max_abs_u")
+    #: The keys of :meth:`metrics` (those of :func:`ffntsm_cli.metrics.compute_metrics`).
+    METRICS = ("convergence_time", "first_entry_time", "last_exit_time", "tv",
+               "effort_l2_samples", "effort_l2_integral", "max_abs_u", "steady_rms_e1",
+               "steady_max_e1", "iae", "ise", "itae")
 
     @property
     def ok(self) -> np.ndarray:
@@ -149,10 +160,25 @@ class Summary:
         return SimulationError(self.label, self.fault_time[i], (self.x1[i], self.x2[i]),
                                self.reasons[i])
 
-    def row(self, i: int) -> dict:
+    def convergence_time(self, mode: str) -> np.ndarray:
+        """The convergence times of ``mode`` (``first_entry`` or ``last_exit``)."""
+        if mode not in self.steady:
+            raise ValueError(f"unknown mode {mode!r}; use 'first_entry' or 'last_exit'")
+        return getattr(self, f"{mode}_time")
+
+    def metrics(self, i: int, mode: str) -> dict[str, float]:
+        """Trajectory ``i``'s metrics, as :func:`ffntsm_cli.metrics.compute_metrics` gives them
+        from the record with convergence mode ``mode`` (NaN for a failed trajectory)."""
+        rms, peak = self.steady[mode]
+        by_mode = {"convergence_time": self.convergence_time(mode), "steady_rms_e1": rms,
+                   "steady_max_e1": peak}
+        return {m: float(by_mode[m][i] if m in by_mode else getattr(self, m)[i])
+                for m in self.METRICS}
+
+    def row(self, i: int, mode: str = "first_entry") -> dict:
         """Trajectory ``i`` as a flat dict (final state, metrics, status, fault time, reason)."""
         out = {"x1": float(self.x1[i]), "x2": float(self.x2[i])}
-        out.update({m: float(getattr(self, m)[i]) for m in self.METRICS})
+        out.update(self.metrics(i, mode))
         out.update({"status": "ok" if self.status[i] == OK else "failed",
                     "fault_time": float(self.fault_time[i]), "reason": self.reasons[i]})
         return out
@@ -363,14 +389,15 @@ def _first_error(label, plant, out) -> SimulationError | KeyboardInterrupt:
 
 
 def _summary(label, plant, out, threshold, step, info) -> Summary:
-    c = {name: out[:, _col(name)] for name in ("first_entry", "last_exit", "out_now",
-                                                "out_ever", "tv", "sq", "sq_before",
-                                                "max_abs_u", "status", "fault_t")}
+    c = {name: out[:, _col(name)] for name in (*steps.SUMMARY_STATE, "status", "fault_t")}
     status = c["status"].astype(int)
     failed = status != OK
     nan = np.where(failed, np.nan, 1.0)
+    first = np.where(c["first_entry"] < 0.0, np.nan, c["first_entry"])
     last = np.where(c["out_ever"] == 0.0, 0.0, np.where(c["out_now"] != 0.0, np.nan,
                                                          c["last_exit"]))
+    steady = {mode: _steady(t_conv * nan, c[f"{key}_sq"], c[f"{key}_n"], c[f"{key}_max"])
+              for mode, key, t_conv in (("first_entry", "fe", first), ("last_exit", "le", last))}
     x1 = np.where(failed, out[:, _col("fault_x1")], out[:, _col("x1")])
     x2 = np.where(failed, out[:, _col("fault_x2")], out[:, _col("x2")])
     reasons = ["ok" if s == OK else _reason(s, plant, out[i, _col("fault_b")], i, 1)
@@ -378,14 +405,22 @@ def _summary(label, plant, out, threshold, step, info) -> Summary:
     if np.any(status == ABORTED):
         raise KeyboardInterrupt
     return Summary(
-        label=label, x1=x1, x2=x2,
-        first_entry_time=np.where(c["first_entry"] < 0.0, np.nan, c["first_entry"]) * nan,
-        last_exit_time=last * nan, tv=c["tv"] * nan,
-        effort_l2_samples=np.sqrt(c["sq"]) * nan,
+        label=label, x1=x1, x2=x2, first_entry_time=first * nan, last_exit_time=last * nan,
+        tv=c["tv"] * nan, effort_l2_samples=np.sqrt(c["sq"]) * nan,
         effort_l2_integral=np.sqrt(c["sq_before"] * step) * nan,
-        max_abs_u=c["max_abs_u"] * nan, status=status,
+        max_abs_u=c["max_abs_u"] * nan, iae=c["iae"] * nan, ise=c["ise"] * nan,
+        itae=c["itae"] * nan, steady=steady, status=status,
         fault_time=np.where(failed, c["fault_t"], np.nan), reasons=reasons,
         threshold=threshold, info=info)
+
+
+def _steady(t_conv, sq, n, peak):
+    """``(rms, max)`` of ``|e1|`` after ``t_conv`` from the gathered sum of squares, count and
+    max; NaN where ``t_conv`` is NaN or no sample came after it
+    (:func:`ffntsm_cli.metrics.steady_state`)."""
+    keep = np.isfinite(t_conv) & (n > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(keep, np.sqrt(sq / n), np.nan), np.where(keep, peak, np.nan)
 
 
 def _run_numpy(plant, controller, disturbance, x0, ref, ref_half, dt, n, scheme, every, record,

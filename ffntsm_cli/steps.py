@@ -154,17 +154,27 @@ def crossing(t0, a0, t1, a1, threshold):
     return t0 + frac * (t1 - t0)
 
 
-#: Fields of the running summary (:func:`summary_start`, :func:`summary_update`).
+#: Fields of the running summary (:func:`summary_start`, :func:`summary_update`): the previous
+#: sample, the convergence times, TV and effort, the integral errors, and for each mode of the
+#: convergence time the sum of squares, count and max of ``|e1|`` after it.
 SUMMARY_STATE = ("t_prev", "a_prev", "first_entry", "last_exit", "out_now", "out_ever",
-                 "u_prev", "tv", "sq", "sq_before", "max_abs_u")
+                 "u_prev", "tv", "sq", "sq_before", "max_abs_u", "iae", "ise", "itae",
+                 "fe_sq", "fe_n", "fe_max", "le_sq", "le_n", "le_max")
 
 
 @jitable
 def summary_start(like):
     """The running summary before the first sample (``like``: a float or an array of the
-    batch's shape). ``first_entry < 0`` means "not yet"."""
+    batch's shape). ``first_entry < 0`` and ``last_exit < 0`` mean "not yet"."""
     z = like * 0.0
-    return (z, z, z - 1.0, z - 1.0, z, z, z, z, z, z, z)
+    return (z, z, z - 1.0, z - 1.0, z, z, z, z, z, z, z, z, z, z, z, z, z, z, z, z)
+
+
+@jitable
+def gather(sq, n, mx, a, take):
+    """``(sq + a^2, n + 1, max(mx, a))`` where ``take``, else ``(sq, n, mx)``."""
+    return (select(take, sq + a * a, sq), select(take, n + 1.0, n),
+            select(take, np.maximum(mx, a), mx))
 
 
 @jitable
@@ -174,17 +184,37 @@ def summary_update(acc, j, t, e1, u, threshold, selected, first_selected):
     ``selected`` says whether the sample counts for TV and effort (inside the window, on the
     sample step), ``first_selected`` whether it is the first such sample. The convergence
     times follow :func:`ffntsm_cli.metrics.convergence_time`: the first entry into
-    ``|e1| <= threshold``, and the last re-entry after being outside.
+    ``|e1| <= threshold``, and the last re-entry after being outside. IAE, ISE and ITAE add
+    the trapezoid between consecutive samples (:func:`ffntsm_cli.metrics.integral_errors`).
+    The steady state (:func:`ffntsm_cli.metrics.steady_state`) gathers the samples with
+    ``t >= t_conv``, for both modes: from the first entry on, and since the latest re-entry
+    (restarted at each one, so at the end they are the samples after the last exit; all of
+    them when ``|e1|`` never was outside). The sample of an entry always counts (the
+    interpolated crossing is at most its time); the one before counts only if the crossing
+    rounds onto its time.
     """
-    (t_prev, a_prev, fe, le, out_now, out_ever, u_prev, tv, sq, sq_before, umax) = acc
+    (t_prev, a_prev, fe, le, out_now, out_ever, u_prev, tv, sq, sq_before, umax, iae, ise,
+     itae, fe_sq, fe_n, fe_max, le_sq, le_n, le_max) = acc
     a = np.abs(e1)
     inside = a <= threshold
     if j == 0:
         fe = select(inside, t, -1.0)
     else:
         cross = crossing(t_prev, a_prev, t, a, threshold)
-        fe = select((fe < 0.0) * inside, cross, fe)
-        le = select(out_now * inside, cross, le)
+        entry = (fe < 0.0) * inside
+        reentry = out_now * inside
+        fe = select(entry, cross, fe)
+        le = select(reentry, cross, le)
+        h = 0.5 * (t - t_prev)
+        iae = iae + h * (a + a_prev)
+        ise = ise + h * (a * a + a_prev * a_prev)
+        itae = itae + h * (t * a + t_prev * a_prev)
+        fe_sq, fe_n, fe_max = gather(fe_sq, fe_n, fe_max, a_prev, entry * (t_prev >= cross))
+        le_sq, le_n, le_max = (select(reentry, 0.0, le_sq), select(reentry, 0.0, le_n),
+                               select(reentry, 0.0, le_max))
+        le_sq, le_n, le_max = gather(le_sq, le_n, le_max, a_prev, reentry * (t_prev >= cross))
+    fe_sq, fe_n, fe_max = gather(fe_sq, fe_n, fe_max, a, (fe >= 0.0) * (t >= fe))
+    le_sq, le_n, le_max = gather(le_sq, le_n, le_max, a, t >= le)
     out_now = 1.0 - inside
     out_ever = np.maximum(out_ever, out_now)
     umax = np.maximum(umax, np.abs(u))
@@ -194,4 +224,5 @@ def summary_update(acc, j, t, e1, u, threshold, selected, first_selected):
         sq_before = sq
         sq = sq + u * u
         u_prev = u
-    return (t, a, fe, le, out_now, out_ever, u_prev, tv, sq, sq_before, umax)
+    return (t, a, fe, le, out_now, out_ever, u_prev, tv, sq, sq_before, umax, iae, ise, itae,
+            fe_sq, fe_n, fe_max, le_sq, le_n, le_max)

@@ -12,7 +12,7 @@ import pytest
 from ffntsm_cli import jit, kernels
 from ffntsm_cli.controllers.base import Controller, ControllerParams
 from ffntsm_cli.errors import FfntsmError, SimulationError
-from ffntsm_cli.metrics import compute_metrics
+from ffntsm_cli.metrics import compute_metrics, convergence_time
 from ffntsm_cli.plants.base import Plant, PlantParams
 from ffntsm_cli.plants.double_integrator import DoubleIntegrator, DoubleIntegratorParams
 from ffntsm_cli.plants.pendulum import InvertedPendulum, InvertedPendulumParams
@@ -20,6 +20,7 @@ from ffntsm_cli.plants.sliding import SlidingDynamics, SlidingDynamicsParams
 from ffntsm_cli.registry import CONTROLLERS, config_model, create, plugins
 from ffntsm_cli.signals import Disturbance, Reference
 from ffntsm_cli.simulate import simulate
+from ffntsm_cli.steps import SUMMARY_STATE, summary_start, summary_update
 
 numba = pytest.importorskip("numba")
 
@@ -145,6 +146,21 @@ def test_first_order_plant_kernel_matches_numpy():
         assert np.allclose(a.column(name, 1), b.column(name, 1), rtol=RTOL, atol=1e-15)
 
 
+def _assert_summary_is_metrics_of_record(summ, full, opts):
+    """Every metric of the summary equals compute_metrics on the record, in both modes, to
+    1e-12 relative (the running sums add in another order than numpy's)."""
+    for mode in ("first_entry", "last_exit"):
+        for i in range(full.x1.shape[1]):
+            m = compute_metrics(full.t, full.column("e1", i), full.column("u", i), full.dt,
+                                mode=mode, **opts)
+            got = summ.metrics(i, mode)
+            assert list(got) == list(m) == list(summ.METRICS)
+            for key, want in m.items():
+                assert (np.isnan(want) and np.isnan(got[key])) or got[key] == pytest.approx(
+                    want, rel=1e-12, abs=0.0), (mode, i, key)
+            assert np.isnan(m["steady_rms_e1"]) == np.isnan(m["convergence_time"])
+
+
 @pytest.mark.parametrize("engine", ["kernel", "numpy"])
 def test_summaries_equal_metrics_of_the_full_record(engine):
     ctrl = controller("proposed")
@@ -155,15 +171,65 @@ def test_summaries_equal_metrics_of_the_full_record(engine):
     kw = dict(dt=1e-3, t_final=3.0, record_every=2, engine=engine)
     full = simulate(PEND, ctrl, SIN_REF, DIST, x0, **kw)
     summ = simulate(PEND, ctrl, SIN_REF, DIST, x0, record=False, **opts, **kw)
-    assert summ.ok.all()
+    assert summ.ok.all() and summ.info["engine"] == engine
+    _assert_summary_is_metrics_of_record(summ, full, opts)
+    assert summ.first_entry_time[0] == 0.0
     for i in range(len(x0)):
-        m = compute_metrics(full.t, full.column("e1", i), full.column("u", i), full.dt,
-                            mode="first_entry", **opts)
-        for key in summ.METRICS:
-            want, got = m[key], getattr(summ, key)[i]
-            assert (np.isnan(want) and np.isnan(got)) or got == pytest.approx(want, rel=1e-12), (
-                i, key)
         assert summ.x1[i] == full.column("x1", i)[-1] and summ.x2[i] == full.column("x2", i)[-1]
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy"])
+def test_summary_of_trajectories_that_leave_and_reenter_the_band(engine):
+    """A damped oscillator (x'' = -x1 - 0.6 x2 as the disturbance of the open loop): |e1|
+    passes the band many times before it stays; one state starts inside and never leaves,
+    one starts on the edge of the band."""
+    osc = Disturbance("-x1 - 0.6*x2")
+    x0 = np.array([[1.0, 0.0], [0.004, 0.0], [0.05, 0.0], [20.0, 0.0], [-3.0, 2.0]])
+    opts = dict(threshold=0.05)
+    kw = dict(dt=1e-2, t_final=15.0, engine=engine)
+    full = simulate(DI, controller("open_loop"), ZERO_REF, osc, x0, **kw)
+    summ = simulate(DI, controller("open_loop"), ZERO_REF, osc, x0, record=False, **opts, **kw)
+    _assert_summary_is_metrics_of_record(summ, full, opts)
+    first, last = summ.convergence_time("first_entry"), summ.convergence_time("last_exit")
+    assert np.all(last[[0, 3, 4]] > first[[0, 3, 4]] + 5.0)  # re-entered after the first
+    assert first[1] == last[1] == first[2] == last[2] == 0.0
+    rms, peak = summ.steady["last_exit"]
+    assert np.all(peak <= 0.05) and np.all(rms < summ.steady["first_entry"][0] + 1e-15)
+
+
+def test_running_summary_gathers_the_samples_after_the_convergence_time():
+    """summary_update on arrays and compiled on floats: the steady-state accumulators hold
+    exactly the samples with t >= t_conv of metrics.steady_state, in both modes."""
+    thr = 0.01
+    t = 4.0 + np.arange(6.0)
+    edge = np.nextafter(thr, 1.0)  # the crossing after it rounds onto its own time, t = 5
+    cases = np.array([
+        [0.001, 0.002, 0.02, 0.003, 0.001, 0.0],   # inside at the start, leaves, comes back
+        [0.5, edge, 0.0, 0.0, 0.002, 0.001],       # that outside sample counts
+        [0.5, 0.001, 0.5, 0.002, 0.5, 0.003],      # leaves and re-enters
+        [0.5, 0.001, 0.002, 0.003, 0.004, 0.5],    # outside at the end: no last exit
+        [0.001] * 6,                               # never outside
+    ])
+    assert convergence_time(t, cases[1], thr) == 5.0
+    update = _compiled(summary_update)
+    arrays = summary_start(np.zeros(len(cases)))
+    floats = [summary_start(0.0) for _ in cases]
+    for j in range(t.size):
+        arrays = summary_update(arrays, j, t[j], cases[:, j], 0.0, thr, False, False)
+        floats = [update(acc, j, t[j], e[j], 0.0, thr, False, False)
+                  for acc, e in zip(floats, cases, strict=True)]
+    col = {name: SUMMARY_STATE.index(name) for name in SUMMARY_STATE}
+    for i, e in enumerate(cases):
+        for mode, key in (("first_entry", "fe"), ("last_exit", "le")):
+            t_conv = convergence_time(t, e, thr, mode)
+            if np.isnan(t_conv):
+                continue
+            after = e[t >= t_conv]
+            want = (np.sum(after * after), after.size, after.max())
+            for acc in ([np.broadcast_to(v, (len(cases),))[i] for v in arrays], floats[i]):
+                got = [acc[col[f"{key}_{f}"]] for f in ("sq", "n", "max")]
+                assert got[1:] == list(want[1:]), (i, mode)
+                assert got[0] == pytest.approx(want[0], rel=1e-15), (i, mode)
 
 
 @pytest.mark.parametrize("engine", ["kernel", "numpy"])
