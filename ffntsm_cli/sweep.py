@@ -13,9 +13,11 @@ equal-length axes side by side; ``random``: ``samples`` draws from
    every point before anything runs. Points that differ only in ``initial_state`` form one
    group: the first is validated in full, the others by their initial state alone;
 4. :func:`plan` cuts each group into batches (one per controller and chunk of initial states,
-   the chunk bounded by memory) and drops batches that another point already runs;
+   the chunk sized by the work per trajectory) and drops batches that another point already
+   runs;
 5. :func:`run_task`, a module-level function an executor can ship to another process, runs one
-   batch with a single ``simulate()`` call and returns plain metric rows;
+   batch with a single ``simulate()`` call, without a record (the engine accumulates the
+   metrics while running), and returns plain metric rows;
 6. :func:`run_sweep` runs the tasks through an executor (:mod:`ffntsm_cli.executors`) and writes
    ``sweep.csv``, ``sweep.resolved.yaml``, ``manifest.json`` and ``figures/sweep_<metric>.png``
    into an atomically renamed run directory.
@@ -53,6 +55,7 @@ from ffntsm_cli.runner import (
     METRIC_COLUMNS,
     _resolved_yaml,
     check_run_dir,
+    metric_row,
     metric_rows,
     staged_dir,
 )
@@ -71,12 +74,12 @@ MAX_SPEC_LENGTH = 100_000
 TEXT_COLUMNS = ("label", "controller", "source", "status", "bound_formula", "note", "error")
 #: Numeric metrics of metrics.csv.
 METRICS = tuple(c for c in METRIC_COLUMNS if c not in TEXT_COLUMNS)
-#: Most initial states simulated in one batch.
+#: Most initial states simulated in one batch (bounds the rows a task returns at once).
 MAX_CHUNK = 1000
-#: Memory budget of the recorded samples of one batch, in bytes (bounds the chunk size).
-CHUNK_BYTES = 256 * 2**20
-#: Recorded arrays per trajectory (simulate.RECORDED without ``t``), for the budget.
-_RECORDED_ARRAYS = 6
+#: Trajectory-steps a batch aims at (:func:`chunk_size_for`): about 0.2 s of one core for the
+#: compiled kernel, against a few milliseconds of overhead per task (validating the config,
+#: building the plugins, returning the rows).
+TASK_STEPS = 2**20
 
 SPEC_HELP = ("a list [a, b, ...], a number, linspace(a, b, n), logspace(a, b, n), "
              "uniform(a, b) or loguniform(a, b)")
@@ -564,15 +567,16 @@ def _initial_state(group: Group, plant, axes, values, source) -> tuple[float, fl
 
 
 def chunk_size_for(experiment, chunk_size: int | None = None) -> int:
-    """Initial states per batch: ``chunk_size``, else what fits :data:`CHUNK_BYTES`.
+    """Initial states per batch: ``chunk_size``, else enough for :data:`TASK_STEPS`
+    trajectory-steps, at most :data:`MAX_CHUNK`.
 
-    Depends on the config only (never on the executor), so that sweep.csv does not either.
+    A batch keeps no record, so its memory does not bound it: the size only weighs the
+    overhead of a task against having tasks for every worker. It depends on the config only
+    (never on the executor or the workers), so that sweep.csv does not either.
     """
     if chunk_size is not None:
         return max(1, int(chunk_size))
-    sim = experiment.simulation
-    n_rec = sim.steps // sim.record_every + 1
-    return int(max(1, min(MAX_CHUNK, CHUNK_BYTES // (n_rec * 8 * _RECORDED_ARRAYS))))
+    return int(min(MAX_CHUNK, -(-TASK_STEPS // (experiment.simulation.steps + 1))))
 
 
 def _run_key(experiment, j: int, x0) -> str:
@@ -609,7 +613,7 @@ def plan(groups: list[Group], chunk_size: int | None = None):
 
 
 class _Memo:
-    """A controller as :func:`~ffntsm_cli.runner.metric_rows` reads it, its bound computed once."""
+    """A controller as :func:`~ffntsm_cli.runner.metric_row` reads it, its bound computed once."""
 
     def __init__(self, controller):
         self.params = controller.params
@@ -637,23 +641,39 @@ def _signals(reference: str, disturbance: str):
 
 
 def batch_rows(experiment, plant, reference, disturbance, controller, x0) -> list[dict]:
-    """Metrics rows of a batch of initial states: one ``simulate()`` call, then the metrics of
-    each trajectory, the recorded samples dropped on return.
+    """Metrics rows of a batch of initial states, from one ``simulate()`` call.
 
-    The one place that calls the engine (switch it to a streaming mode here).
+    The fixed-step integrators run without a record: the engine accumulates each
+    trajectory's metrics while running (:class:`~ffntsm_cli.simulate.Summary`), and a
+    trajectory that fails is reported alone while the others run to the end. The adaptive
+    integrator always records: a failing batch is halved until the failing trajectories are
+    alone (:func:`_rows_or_split`).
 
-    Raises
-    ------
-    SimulationError
-        When any trajectory of the batch fails (the engine stops the whole batch).
+    Returns
+    -------
+    list of dict
+        One row of :func:`~ffntsm_cli.runner.metric_row` per initial state.
     """
-    sim = experiment.simulation
-    traj = simulate(plant, controller, reference, disturbance, np.asarray(x0, dtype=float),
-                    dt=sim.dt, t_final=sim.t_final, integrator=sim.integrator,
-                    control_update=sim.control_update, record_every=sim.record_every,
-                    rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step)
+    sim, m = experiment.simulation, experiment.metrics
     memo = _Memo(controller)
-    return [metric_rows(experiment, [memo], {memo.label: _Column(traj, i)}, {})[0]
+
+    def run(states, **kw):
+        return simulate(plant, controller, reference, disturbance,
+                        np.asarray(states, dtype=float), dt=sim.dt, t_final=sim.t_final,
+                        integrator=sim.integrator, control_update=sim.control_update,
+                        record_every=sim.record_every, rtol=sim.rtol, atol=sim.atol,
+                        max_step=sim.max_step, **kw)
+
+    if sim.integrator == "adaptive":
+        def recorded(states):
+            traj = run(states)
+            return [metric_rows(experiment, [memo], {memo.label: _Column(traj, i)}, {})[0]
+                    for i in range(len(states))]
+
+        return _rows_or_split(recorded, x0, lambda exc: metric_row(memo, error=exc))
+    summary = run(x0, record=False, threshold=m.threshold, sample_step=m.sample_step,
+                  window=m.window)
+    return [metric_row(memo, summary.metrics(i, m.mode), summary.error(i))
             for i in range(len(x0))]
 
 
@@ -685,15 +705,7 @@ def run_task(task: dict) -> list[dict]:
     controller = registry.create(registry.CONTROLLERS,
                                  experiment.controllers[task["controller"]])
     reference, disturbance = _signals(experiment.reference, experiment.disturbance)
-
-    def run(x0):
-        return batch_rows(experiment, plant, reference, disturbance, controller, x0)
-
-    def failed(exc):
-        memo = _Memo(controller)
-        return metric_rows(experiment, [memo], {}, {memo.label: exc})[0]
-
-    return _rows_or_split(run, task["x0"], failed)
+    return batch_rows(experiment, plant, reference, disturbance, controller, task["x0"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -776,8 +788,7 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     scheduler : str, optional
         Dask scheduler address (default: a LocalCluster).
     chunk_size : int, optional
-        Initial states per batch (default: what fits :data:`CHUNK_BYTES`, at most
-        :data:`MAX_CHUNK`).
+        Initial states per batch (default: :func:`chunk_size_for`).
     progress : callable, optional
         ``progress(points_done, points_total)``.
 

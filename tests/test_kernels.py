@@ -300,7 +300,9 @@ def test_small_runs_take_the_numpy_loop():
 
 
 def test_streaming_batch_does_not_allocate_histories():
-    """10^4 initial states at dt = 1e-4: a record would take 10^4 x 501 x 6 x 8 B = 240 MB."""
+    """10^4 initial states at dt = 1e-4: a record would take 10^4 x 501 x 6 x 8 B = 240 MB;
+    without one, the memory is the per-trajectory output (27 floats each: 2.2 MB) and the
+    Summary's arrays."""
     ctrl = controller("proposed")
     rng = np.random.default_rng(5)
     x0 = np.column_stack([rng.uniform(-1.2, 1.2, 10_000), rng.uniform(-1, 1, 10_000)])
@@ -314,7 +316,7 @@ def test_streaming_batch_does_not_allocate_histories():
     finally:
         tracemalloc.stop()
     assert summ.x1.shape == (10_000,)
-    assert peak < 12e6, peak
+    assert peak < 5e6, peak
 
 
 def test_generated_module_binds_the_plugins_as_globals():

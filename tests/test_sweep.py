@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 
 import pytest
 import yaml
@@ -19,8 +20,9 @@ from ffntsm_cli.errors import ConfigError
 from ffntsm_cli.report.tables import fmt, read_csv
 from ffntsm_cli.runner import METRIC_COLUMNS, run_experiment
 from ffntsm_cli.sweep import (
-    CHUNK_BYTES,
     MAX_CHUNK,
+    TASK_STEPS,
+    TEXT_COLUMNS,
     chunk_size_for,
     expand,
     parse_axis,
@@ -53,8 +55,19 @@ WEAK = SHORT.replace("x1: 1.0, x2: 0.5", "x1: 0.1, x2: 0.0").replace(
     "t_final: 0.5", "t_final: 0.4")
 
 
-def _cells(row: dict, columns) -> list[str]:
-    return [fmt(row.get(c)) for c in columns]
+def _cells(row: dict) -> list[str]:
+    return [fmt(row.get(c)) for c in METRIC_COLUMNS]
+
+
+def _assert_same_metrics(got: dict, want: dict) -> None:
+    """Two metrics rows (as read from the csv files) agree: text exactly, numbers to 1e-12
+    relative. A sweep accumulates its metrics while running, ``ffntsm run`` computes them
+    from the record with numpy's pairwise sums: the same terms, added in another order."""
+    for c, a, b in zip(METRIC_COLUMNS, _cells(got), _cells(want), strict=True):
+        if c in TEXT_COLUMNS or a == b:
+            assert a == b, (c, a, b)
+        else:
+            assert float(a) == pytest.approx(float(b), rel=1e-12, abs=0.0), (c, a, b)
 
 
 # --------------------------------------------------------------------------------------------
@@ -149,8 +162,9 @@ def test_sweep_equals_separate_runs(tmp_path, over, sampled):
         run = run_experiment(cfg, overrides=[f"{key}={value}"], out=tmp_path / f"r{k}")
         expected = read_csv(run.run_dir / "metrics.csv")
         got = [r for r in rows if r["point"] == str(k)]
-        assert [[r[c] for c in METRIC_COLUMNS] for r in got] == [
-            [r[c] for c in METRIC_COLUMNS] for r in expected], (k, value)
+        assert len(got) == len(expected) == 2
+        for a, b in zip(got, expected, strict=True):
+            _assert_same_metrics(a, b)
         assert got[0]["status"] == "ok"
 
 
@@ -168,13 +182,34 @@ def test_chunking_and_grouping_do_not_change_the_rows(tmp_path):
             == (tmp_path / "b" / "sweep.csv").read_bytes())
 
 
-def test_chunk_size_is_bounded_by_memory():
+def test_chunk_size_follows_the_work_per_trajectory():
     exp, _ = load_experiment(os.path.join(os.path.dirname(__file__), "..", "configs",
                                           "sip_compare.yaml"))
     n = chunk_size_for(exp)
-    n_rec = exp.simulation.steps + 1
-    assert 1 <= n <= MAX_CHUNK and n * n_rec * 8 * 6 <= CHUNK_BYTES
+    steps = exp.simulation.steps + 1
+    assert 1 < n < MAX_CHUNK and (n - 1) * steps < TASK_STEPS <= n * steps
     assert chunk_size_for(exp, 7) == 7
+    short = exp.model_copy(update={"simulation": exp.simulation.model_copy(
+        update={"t_final": 0.05, "dt": 1e-4})})
+    assert chunk_size_for(short) == MAX_CHUNK
+
+
+def test_an_initial_state_batch_keeps_no_record(tmp_path):
+    """1000 initial states at dt = 1e-4 in one batch: their record would take
+    1000 x 501 x 6 x 8 B = 24 MB; the sweep's peak is its rows and the config's copies."""
+    cfg = write(tmp_path, SHORT.replace("{dt: 0.002, t_final: 0.5}",
+                                        "{dt: 0.0001, t_final: 0.05}"))
+    kw = {"executor": "local", "plot": False, "force": True}
+    run_sweep(cfg, over=["initial_state.x1=[0.1]"], out=tmp_path / "w", **kw)  # warm
+    tracemalloc.start()
+    try:
+        res = run_sweep(cfg, over=["initial_state.x1=linspace(-1.2, 1.2, 1000)"],
+                        out=tmp_path / "s", **kw)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert res.ok and res.info["tasks"] == 1 and len(res.rows) == 1000
+    assert peak < 8e6, peak
 
 
 def test_failing_trajectories_are_marked_and_the_others_kept(tmp_path):
@@ -192,10 +227,21 @@ def test_failing_trajectories_are_marked_and_the_others_kept(tmp_path):
     for k in (1, 2):
         run = run_experiment(cfg, overrides=[f"initial_state.x2={res.rows[k]['initial_state.x2']}"],
                              out=tmp_path / f"r{k}")
-        expected = read_csv(run.run_dir / "metrics.csv")[0]
-        assert _cells(res.rows[k], METRIC_COLUMNS) == [expected[c] for c in METRIC_COLUMNS]
+        _assert_same_metrics(res.rows[k], read_csv(run.run_dir / "metrics.csv")[0])
     manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
     assert manifest["sweep"]["failed"] == {"weak": 3} and manifest["success"] is False
+
+
+def test_adaptive_sweeps_record_and_isolate_failing_trajectories(tmp_path):
+    """The adaptive integrator always records: its batches are halved around a failure."""
+    cfg = write(tmp_path, WEAK.replace("t_final: 0.4", "t_final: 0.4, integrator: adaptive"))
+    res = run_sweep(cfg, over=["initial_state.x2=[0, 8, 0.5, 1]"], out=tmp_path / "s",
+                    executor="local", plot=False)
+    assert [r["status"] for r in res.rows] == ["ok", "failed", "ok", "ok"]
+    for k in (1, 2):
+        run = run_experiment(cfg, overrides=[f"initial_state.x2={res.rows[k]['initial_state.x2']}"],
+                             out=tmp_path / f"r{k}")
+        assert _cells(res.rows[k]) == _cells(read_csv(run.run_dir / "metrics.csv")[0])
 
 
 # --------------------------------------------------------------------------------------------
