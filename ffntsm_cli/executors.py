@@ -13,6 +13,10 @@ interface is :class:`Executor`: :meth:`~Executor.map_unordered`, :meth:`~Executo
   ``LocalCluster`` of worker processes that it starts and stops. Needs the optional extra
   ``ffntsm_cli[distributed]``, imported only here and only when used. The workers of a remote
   cluster need the same ffntsm_cli (and numpy) installed for identical results.
+
+The executors run one task per worker process (or Dask worker thread) at a time, so each
+worker runs the compiled kernel on one thread (:func:`one_kernel_thread`); in this process
+(``local``, or a pool of one) the kernel keeps a thread per core.
 """
 
 from __future__ import annotations
@@ -24,12 +28,19 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from ffntsm_cli.errors import FfntsmError
+from ffntsm_cli.kernels import THREADS_ENV
 
 #: The executor names accepted by :func:`make_executor` (``--executor``).
 EXECUTORS = ("process", "local", "dask")
 #: How a missing dask installation is reported.
 DASK_MISSING = ("the dask executor needs dask.distributed, which is not installed: "
                 "pip install 'ffntsm_cli[distributed]'")
+
+
+def one_kernel_thread() -> None:
+    """Make this worker process run the kernel on one thread (``$FFNTSM_THREADS = 1``): its
+    executor already runs a task per core, more threads would only compete for them."""
+    os.environ[THREADS_ENV] = "1"
 
 
 class Executor:
@@ -114,7 +125,8 @@ class ProcessExecutor(Executor):
     def _ensure_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             ctx = multiprocessing.get_context(self.start_method)
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                             initializer=one_kernel_thread)
         return self._pool
 
     def map_unordered(self, fn, tasks):
@@ -163,7 +175,10 @@ class DaskExecutor(Executor):
     workers : int, optional
         LocalCluster size (default ``os.cpu_count()``); ignored with a scheduler address.
     processes : bool
-        LocalCluster workers as processes (default) or threads of this process.
+        LocalCluster workers as processes (default) or threads of this process. Worker
+        processes, local or remote, run the kernel on one thread each (a worker plugin calls
+        :func:`one_kernel_thread`); threads of this process share its environment and are
+        left as they are.
 
     Raises
     ------
@@ -199,6 +214,9 @@ class DaskExecutor(Executor):
                 n_workers=self.workers, threads_per_worker=1, processes=processes,
                 dashboard_address=None, silence_logs=logging.ERROR)
             self.client = distributed.Client(self._cluster)
+        if scheduler or processes:
+            self.client.register_plugin(_one_thread_plugin(distributed)(),
+                                        name="ffntsm-one-kernel-thread")
 
     def map_unordered(self, fn, tasks):
         if not tasks:
@@ -224,6 +242,17 @@ class DaskExecutor(Executor):
         cluster, self._cluster = self._cluster, None
         if cluster is not None:
             cluster.close()
+
+
+def _one_thread_plugin(distributed):
+    """A Dask worker plugin class calling :func:`one_kernel_thread` on every worker, present and
+    future (a class made here: dask is optional, and sends it to the workers by value)."""
+
+    class OneKernelThread(distributed.WorkerPlugin):
+        def setup(self, worker):
+            one_kernel_thread()
+
+    return OneKernelThread
 
 
 def make_executor(kind: str = "process", workers: int | None = None,

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import sys
 
 import pytest
@@ -16,6 +17,7 @@ from ffntsm_cli.executors import (
     ProcessExecutor,
     make_executor,
 )
+from ffntsm_cli.kernels import THREADS_ENV
 from ffntsm_cli.sweep import run_sweep
 
 from .conftest import write
@@ -62,6 +64,16 @@ def test_process_pool_runs_tasks_and_propagates_errors(pool):
         list(pool.map_unordered(math.sqrt, [1.0, -1.0, 4.0]))
     # the failed map stopped its workers; the next one starts new ones
     assert sorted(pool.map_unordered(math.sqrt, [9.0, 16.0])) == [(0, 3.0), (1, 4.0)]
+
+
+@pytest.mark.parametrize("executor", ["pool", "dask_cluster"])
+def test_workers_run_the_kernel_on_one_thread(request, executor):
+    """A task per worker process: the kernel there takes one thread, not one per core; this
+    process keeps its setting (every core, unless $FFNTSM_THREADS says otherwise)."""
+    ex = request.getfixturevalue(executor)
+    before = os.environ.get(THREADS_ENV)
+    assert [v for _, v in ex.map_unordered(os.getenv, [THREADS_ENV] * 4)] == ["1"] * 4
+    assert os.environ.get(THREADS_ENV) == before
 
 
 def test_process_pool_gives_the_same_sweep(tmp_path, pool, reference):
