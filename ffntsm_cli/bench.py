@@ -11,7 +11,8 @@ sampled-data control. In one run on one machine it times:
 * ffntsm, a batch of 10^4 initial states without a record (trajectory-steps per second);
 * an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
 * ``ffntsm run configs/sip_compare.yaml`` as a whole process (imports, four controllers,
-  tables, figures), cold (an empty kernel cache: every kernel compiled) and warm;
+  tables, figures), cold (an empty kernel cache: every kernel compiled) and warm, and the same
+  initial-condition sweep through ``ffntsm sweep`` (:data:`SWEEP_ARGS`);
 * python-control (``nlsys`` + ``input_output_response``, default tolerances and
   ``rtol = 1e-6``), scipy ``solve_ivp`` (RK45, LSODA, ``rtol = 1e-6``) and a plain-Python RK4
   loop, each written as a user would, calling ffntsm's pure law and plant functions.
@@ -195,24 +196,36 @@ def find_config(name: str = "sip_compare.yaml") -> Path | None:
     return None
 
 
-def time_run(config: Path, cache: Path, out: Path) -> float:
-    """Wall seconds of ``python -m ffntsm_cli run CONFIG --out OUT --force`` as a new
-    process, with the kernel cache at ``cache``.
+def time_command(args: list[str], cache: Path) -> float:
+    """Wall seconds of ``python -m ffntsm_cli ARGS`` as a new process, with the kernel cache
+    at ``cache``.
 
     Raises
     ------
     RuntimeError
-        When the run fails (its last stderr line).
+        When the command fails (its last stderr line).
     """
     env = {**os.environ, "FFNTSM_KERNEL_CACHE": str(cache)}
     t0 = time.perf_counter()
-    res = subprocess.run([sys.executable, "-m", "ffntsm_cli", "run", str(config), "--out",
-                          str(out), "--force"], env=env, capture_output=True, text=True)
+    res = subprocess.run([sys.executable, "-m", "ffntsm_cli", *args], env=env,
+                         capture_output=True, text=True)
     sec = time.perf_counter() - t0
     if res.returncode != 0:
         last = (res.stderr.strip().splitlines() or ["(no output)"])[-1]
-        raise RuntimeError(f"ffntsm run {config} failed: {last}")
+        raise RuntimeError(f"ffntsm {' '.join(args)} failed: {last}")
     return sec
+
+
+def time_run(config: Path, cache: Path, out: Path) -> float:
+    """Wall seconds of ``ffntsm run CONFIG --out OUT --force`` (see :func:`time_command`)."""
+    return time_command(["run", str(config), "--out", str(out), "--force"], cache)
+
+
+#: ``ffntsm sweep`` over a 100 x 100 grid of initial states of Simulation 2, 10 s at 1 ms.
+SWEEP_ARGS = ["--over", "initial_state.x1=linspace(-1.2, 1.2, 100)",
+              "--over", "initial_state.x2=linspace(-1, 1, 100)",
+              "--set", "simulation.dt=0.001", "--set", "simulation.t_final=10", "--no-plot",
+              "--force"]
 
 
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
@@ -400,15 +413,25 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
         log("configs/sip_compare.yaml not found (run the bench from the repository): the "
             "`ffntsm run` timing is skipped")
     if config is not None:
+        proposed = config.with_name("sip_proposed.yaml")
         with tempfile.TemporaryDirectory() as tmp:
             cold = time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
             warm = min(time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
                        for _ in range(max(2, z.repeat)))
+            swept = (time_command(["sweep", str(proposed), "--out", str(Path(tmp) / "sweep"),
+                                   *SWEEP_ARGS], Path(tmp) / "cache")
+                     if sweep and z.sweep == 10_000 and proposed.is_file() else None)
         rows.append(Row("ffntsm run configs/sip_compare.yaml, cold", 10.0, cold, math.nan,
                         note="a new process, empty kernel cache: 4 kernels compiled"))
         rows.append(Row("ffntsm run configs/sip_compare.yaml, warm", 10.0, warm, math.nan,
                         note="a new process, kernels cached (best of the reruns)"))
         targets.append(("ffntsm run sip_compare.yaml warm (s)", warm, "<= 3", warm <= 3.0))
+        if swept is not None:
+            rows.append(Row("ffntsm sweep sip_proposed.yaml, 100 x 100 initial states",
+                            10.0, swept, math.nan,
+                            note="a new process: validation, 2 workers, sweep.csv; dt = 0.001"))
+            targets.append(("ffntsm sweep of 10^4 initial states x 10 s, wall (s)", swept,
+                            "< 15", swept < 15.0))
     memory["process peak RSS"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return {"load": (load0, os.getloadavg()), "rows": rows, "targets": targets,
             "memory": memory, "single": single, "continuous_final": cont_final,

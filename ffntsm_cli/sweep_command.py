@@ -69,7 +69,7 @@ def sweep(
     scheduler: Annotated[str | None, typer.Option(
         help="Dask scheduler address (default: start a LocalCluster).")] = None,
     chunk: Annotated[int | None, typer.Option(
-        min=1, help="Initial states per batch (default: what fits 256 MB, at most 1000).")
+        min=1, help="Initial states per batch (default: ~10^6 trajectory-steps, at most 1000).")
     ] = None,
     out_dir: Annotated[Path | None, typer.Option(
         "--out", help="Run directory (default output.directory/<name>_sweep).")] = None,
