@@ -1,0 +1,173 @@
+"""The paper's Simulation 2 as tables: Table 2 and Table 3 with our numbers beside the
+paper's, the claims of Section IV with verdicts, and the reading study (which definition
+reproduces Table 2).
+
+Rows are matched to the paper by controller ``type`` (proposed, polyakov, zuo, li).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ffntsm_cli import paper
+from ffntsm_cli.bounds import theorem2_tmax
+
+TABLE2_COLUMNS = ["controller", "label", "type", "source", "convergence_time",
+                  "paper_convergence_time", "difference", "last_exit_time", "t_max", "paper_bound",
+                  "bound_formula", "threshold", "mode", "note"]
+TABLE3_COLUMNS = ["controller", "label", "type", "source", "tv", "paper_tv", "effort",
+                  "paper_effort", "effort_definition", "tv_ratio", "paper_tv_ratio",
+                  "effort_ratio", "paper_effort_ratio", "sample_step", "window_start",
+                  "window_end"]
+CLAIM_COLUMNS = ["id", "claim", "paper", "measured", "holds"]
+READING_COLUMNS = ["derivative_term", "threshold", "mode", "convergence_time",
+                   "paper_convergence_time", "difference", "max_e1_second_half"]
+#: Thresholds on |e1| tried when looking for the definition that reproduces Table 2.
+THRESHOLDS = (0.005, 0.01, 0.02)
+
+
+def _diff(a, b):
+    return a - b if a is not None and b is not None else math.nan
+
+
+def _ratio(a, b):
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return math.nan
+    return a / b
+
+
+def table_rows(experiment, rows):
+    """The rows of Tables 2 and 3 from the metrics rows."""
+    m = experiment.metrics
+    step = m.sample_step if m.sample_step is not None else experiment.simulation.dt
+    w0, w1 = m.window if m.window is not None else (0.0, experiment.simulation.t_final)
+    effort_key = f"effort_{m.effort}"
+    ref = next((r for r in rows if r["controller"] == "proposed" and r["status"] == "ok"), None)
+    t2, t3 = [], []
+    for r in rows:
+        typ = r["controller"]
+        common = {"controller": paper.NAMES.get(typ, typ), "label": r["label"], "type": typ,
+                  "source": r["source"]}
+        t2.append({**common, "convergence_time": r["convergence_time"],
+                   "paper_convergence_time": paper.CONVERGENCE_TIME.get(typ),
+                   "difference": _diff(r["convergence_time"], paper.CONVERGENCE_TIME.get(typ)),
+                   "last_exit_time": r["last_exit_time"],
+                   "t_max": r["t_max"], "paper_bound": paper.BOUND.get(typ),
+                   "bound_formula": r["bound_formula"], "threshold": m.threshold,
+                   "mode": m.mode, "note": r["note"]})
+        t3.append({**common, "tv": r["tv"], "paper_tv": paper.TV.get(typ),
+                   "effort": r[effort_key], "paper_effort": paper.EFFORT.get(typ),
+                   "effort_definition": m.effort,
+                   "tv_ratio": _ratio(r["tv"], ref["tv"] if ref else None),
+                   "paper_tv_ratio": _ratio(paper.TV.get(typ), paper.TV["proposed"]),
+                   "effort_ratio": _ratio(r[effort_key], ref[effort_key] if ref else None),
+                   "paper_effort_ratio": _ratio(paper.EFFORT.get(typ), paper.EFFORT["proposed"]),
+                   "sample_step": step, "window_start": float(w0), "window_end": float(w1)})
+    return t2, t3
+
+
+def _by_type(rows, typ):
+    return next((r for r in rows if r["controller"] == typ), None)
+
+
+def _smallest(rows, key):
+    ok = [r for r in rows if r["status"] == "ok" and math.isfinite(r[key])]
+    return min(ok, key=lambda r: r[key]) if ok else None
+
+
+def claims(rows, proposed_params=None):
+    """Each comparative claim of Section IV with our measurement and whether it holds."""
+    out = []
+
+    def add(cid, claim, stated, measured, holds):
+        out.append({"id": cid, "claim": claim, "paper": stated, "measured": measured,
+                    "holds": bool(holds)})
+
+    for key, cid, text, stated in (
+            ("convergence_time", "fastest", "the proposed controller converges fastest "
+             "(Table 2)", "proposed 1.32 s < Li 1.79 s < Zuo 1.84 s < Polyakov 2.11 s"),
+            ("tv", "smallest_tv", "the proposed controller has the smallest TV (Table 3)",
+             "131.62 < 168.22 < 2935.33 < 8095.13"),
+            ("effort", "least_effort", "the proposed controller needs the least control "
+             "effort (Table 3)", "983.80 < 1004.25 < 1082.83 < 1402.28"),
+            ("max_abs_u", "smallest_force", "the control force of Fig. 6(a) is smaller than "
+             "in Fig. 6(b)-(d)", "qualitative (Fig. 6)")):
+        k = key if key != "effort" else "_effort"
+        best = _smallest(rows, k)
+        ordered = sorted((r for r in rows if r["status"] == "ok" and math.isfinite(r[k])),
+                         key=lambda r: r[k])
+        measured = " < ".join(f"{r['label']} {r[k]:.4g}" for r in ordered)
+        add(cid, text, stated, measured, best is not None and best["controller"] == "proposed")
+    prop = _by_type(rows, "proposed")
+    if prop is not None:
+        tc = prop["convergence_time"]
+        add("proposed_time", "the proposed controller's convergence time is about 1.32 s "
+            "(within 0.03 s)", "1.32 s", f"{tc:.4f} s",
+            math.isfinite(tc) and abs(tc - paper.CONVERGENCE_TIME["proposed"]) <= 0.03)
+    for r in rows:
+        if r["status"] == "ok" and math.isfinite(r["t_max"]):
+            add(f"within_bound_{r['label']}", f"{r['label']} converges within its own "
+                "settling bound", "all controllers settle within their bounds",
+                f"{r['convergence_time']:.4f} s <= {r['t_max']:.4f} s",
+                r["convergence_time"] <= r["t_max"])
+    for typ in ("proposed", "polyakov", "zuo", "li"):
+        r = _by_type(rows, typ)
+        if r is None:
+            continue
+        dec = paper.BOUND_DECIMALS[typ]
+        stated = paper.BOUND[typ]
+        add(f"bound_{typ}", f"{paper.NAMES[typ]}: settling bound {stated:.{dec}f} s",
+            f"{stated:.{dec}f} s", f"{r['t_max']:.6f} s ({r['bound_formula']})",
+            math.isfinite(r["t_max"]) and round(r["t_max"], dec) == stated)
+    if proposed_params is not None:
+        p = proposed_params
+        cons = theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
+                             reading="consistent").t_max
+        add("bound_proposed_consistent", "Theorem 2's estimate is 4.881 s (consistent reading "
+            "of (20): Theorem 1 applied to s and to (27))", "4.881 s", f"{cons:.6f} s",
+            round(cons, 3) == paper.BOUND["proposed"])
+    pol, zuo = _by_type(rows, "polyakov"), _by_type(rows, "zuo")
+    if prop is not None and pol is not None and zuo is not None:
+        rp, rz = _ratio(pol["tv"], prop["tv"]), _ratio(zuo["tv"], prop["tv"])
+        add("chattering", "Polyakov's and Zuo's inputs chatter (Fig. 6(b), 6(c)): their TV is "
+            "more than 10 times the proposed controller's",
+            f"TV ratios {paper.TV['polyakov'] / paper.TV['proposed']:.1f} and "
+            f"{paper.TV['zuo'] / paper.TV['proposed']:.1f}",
+            f"TV ratios {rp:.1f} and {rz:.1f}", rp > 10 and rz > 10)
+    return out
+
+
+def reading_rows(experiment, plant, reference, disturbance, controllers, trajs):
+    """Convergence time of the proposed controller under both readings of (33) and several
+    metric definitions: which one reproduces Table 2's 1.32 s."""
+    from ffntsm_cli.metrics import convergence_time
+    from ffntsm_cli.registry import CONTROLLERS, create
+    from ffntsm_cli.simulate import simulate
+
+    prop = next((c for c in controllers if c.params.type == "proposed"), None)
+    if prop is None or prop.label not in trajs:
+        return []
+    sim = experiment.simulation
+    x0 = [experiment.initial_state.x1, experiment.initial_state.x2]
+    rows = []
+    for reading in ("printed", "exact"):
+        if reading == prop.params.derivative_term:
+            tr = trajs[prop.label]
+        else:
+            other = create(CONTROLLERS, prop.params.model_copy(update={"derivative_term": reading}))
+            tr = simulate(plant, other, reference, disturbance, x0, dt=sim.dt,
+                          t_final=sim.t_final, integrator=sim.integrator,
+                          control_update=sim.control_update)
+        t, e1 = tr.t, tr.column("e1")
+        late = float(abs(e1[t >= t[-1] / 2]).max())
+        for thr in THRESHOLDS:
+            for mode in ("first_entry", "last_exit"):
+                tc = convergence_time(t, e1, thr, mode)
+                rows.append({"derivative_term": reading, "threshold": thr, "mode": mode,
+                             "convergence_time": tc,
+                             "paper_convergence_time": paper.CONVERGENCE_TIME["proposed"],
+                             "difference": tc - paper.CONVERGENCE_TIME["proposed"],
+                             "max_e1_second_half": late})
+    return rows
+
+
