@@ -91,3 +91,40 @@ def test_yaml_syntax_error_shows_line_and_snippet(tmp_path):
 def test_bad_expression_in_config(tmp_path):
     lines = _err(tmp_path, SHORT.replace('"sin(0.5*pi*t)"', '"__import__(\'os\')"'))
     assert "reference" in lines[0] and "__import__" in lines[0]
+
+
+CROSS = """\
+name: two
+plant: {type: inverted_pendulum}
+initial_state: {x1: 2.0, x2: 0.5}
+controllers:
+  - type: proposed
+    label: p
+    m2: 0.4
+  - type: polyakov
+    label: p
+simulation: {dt: 0.001, t_final: 1}
+metrics: {window: [0, 5], sample_step: 0.0015}
+"""
+
+
+def test_field_and_cross_field_errors_come_in_one_report(tmp_path):
+    lines = _err(tmp_path, CROSS)
+    body = [line.strip().removeprefix("error: ") for line in lines[:-1]]
+    assert [b.split(" ")[0].rsplit("/", 1)[-1] for b in body] == [
+        "x.yaml:7:9", "x.yaml:3:21", "x.yaml:11:40", "x.yaml:11:19", "x.yaml:9:12"]
+    assert "controllers[0].m2 = 0.4: must satisfy 1/2 < m2 < 1 (Theorem 2)" in body[0]
+    assert "initial_state.x1 = 2.0: initial state must lie in the valid region" in body[1]
+    assert "metrics.sample_step = 0.0015: must be a whole multiple of simulation.dt" in body[2]
+    assert "metrics.window: must end at or before simulation.t_final = 1" in body[3]
+    assert "controllers[1].label = 'p': controller labels must be unique" in body[4]
+    assert lines[-1].startswith("(5 errors in ")
+
+
+def test_cross_field_checks_skip_the_fields_that_are_invalid(tmp_path):
+    # dt is invalid: the checks that read simulation must not run on a default dt
+    text = CROSS.replace("dt: 0.001", "dt: -1").replace("label: p\n    m2: 0.4", "label: q")
+    lines = _err(tmp_path, text)
+    assert not any("sample_step" in line or "window" in line for line in lines)
+    assert any("simulation.dt = -1" in line for line in lines)
+    assert any("initial_state.x1 = 2.0" in line for line in lines)

@@ -14,7 +14,13 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from ffntsm_cli.config.models import FieldErrors, experiment_model
+from ffntsm_cli.config.models import (
+    FieldErrors,
+    cross_field_problems,
+    experiment_model,
+    label_problems,
+    validated_parts,
+)
 from ffntsm_cli.errors import ConfigError
 
 Path_ = tuple  # a field path: keys and list indices
@@ -255,11 +261,27 @@ def validate_data(data: Any, source: Source):
         return model.model_validate(data)
     except ValidationError as exc:
         lines = _describe(exc.errors(include_url=False), data, source)
+        lines += [x for x in _cross_field_lines(model, data, source) if x not in lines]
         if len(lines) > 1:
             lines.append(f"({len(lines)} errors in {source.name})")
         raise ConfigError(lines) from None
     except RecursionError:
         raise ConfigError(f"{source.name}: the document is nested too deeply") from None
+
+
+def _cross_field_lines(model, data: dict, source: Source) -> list[str]:
+    """The errors of the checks across fields that pydantic skipped because some field was
+    invalid: run on the fields that are valid on their own, so one report holds them all."""
+    problems = cross_field_problems(validated_parts(model, data))
+    controllers = data.get("controllers")
+    if isinstance(controllers, list):
+        labels = [c.get("label") if isinstance(c, dict) else None for c in controllers]
+        problems += [(("controllers", *path), msg) for path, msg in label_problems(labels)]
+    lines = []
+    for path, msg in problems:
+        _, value, found = _resolve_loc(data, tuple(path))
+        lines.append(_line(source, tuple(path), value if found else None, found, msg))
+    return lines
 
 
 def load_experiment(path: str | Path, overrides: list[str] | tuple = ()):

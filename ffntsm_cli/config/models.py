@@ -198,6 +198,89 @@ def _case_problems(experiment) -> list[tuple[tuple, str]]:
     return problems
 
 
+def _initial_state_problems(experiment) -> list[tuple[tuple, str]]:
+    plant = registry.create(registry.PLANTS, experiment.plant)
+    msg = plant.validate_initial_state(experiment.initial_state.x1, experiment.initial_state.x2)
+    return [(("initial_state", "x1"), msg)] if msg else []
+
+
+def _sampling_problems(experiment) -> list[tuple[tuple, str]]:
+    problems, m, sim = [], experiment.metrics, experiment.simulation
+    if m.sample_step is not None:
+        ratio = m.sample_step / sim.dt
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            problems.append((("metrics", "sample_step"),
+                             f"must be a whole multiple of simulation.dt = {sim.dt:g}"))
+    if m.window is not None and m.window[1] > sim.t_final + 1e-12:
+        problems.append((("metrics", "window"),
+                         f"must end at or before simulation.t_final = {sim.t_final:g}"))
+    return problems
+
+
+def label_problems(labels: list) -> list[tuple[tuple, str]]:
+    """Repeated controller labels, each at ``(index, "label")``."""
+    seen, problems = {}, []
+    for i, label in enumerate(labels):
+        if not isinstance(label, str):
+            continue
+        if label in seen:
+            problems.append(((i, "label"), f"controller labels must be unique; "
+                                           f"controllers[{seen[label]}] has it too"))
+        seen.setdefault(label, i)
+    return problems
+
+
+#: The checks across fields of an experiment: the fields each one reads, and the check
+#: (a function of an object with those attributes, returning ``(path, message)`` pairs).
+CROSS_CHECKS = (
+    (("plant", "initial_state"), _initial_state_problems),
+    (("metrics", "simulation"), _sampling_problems),
+    (("cases", "plant", "initial_state", "paper", "controllers"), _case_problems),
+)
+
+
+def cross_field_problems(parts: dict) -> list[tuple[tuple, str]]:
+    """Run every check of :data:`CROSS_CHECKS` whose fields are all in ``parts``.
+
+    Parameters
+    ----------
+    parts : dict
+        Field name -> validated value (a subset of an experiment's fields).
+
+    Returns
+    -------
+    list of (path, message)
+    """
+    from types import SimpleNamespace
+
+    problems = []
+    for needs, check in CROSS_CHECKS:
+        if all(name in parts for name in needs):
+            problems += check(SimpleNamespace(**{n: parts[n] for n in needs}))
+    return problems
+
+
+def validated_parts(model, data: dict) -> dict:
+    """The fields of ``data`` that validate on their own (defaults for absent optional ones).
+
+    After a failed validation, pydantic has not run the checks across fields; the loader runs
+    :func:`cross_field_problems` on these parts so that one report holds every error.
+    """
+    from pydantic import TypeAdapter
+
+    parts = {}
+    for name, f in model.model_fields.items():
+        key = f.alias or name
+        if key in data:
+            try:
+                parts[name] = TypeAdapter(f.annotation).validate_python(data[key])
+            except (ValidationError, TypeError, ValueError, RecursionError):
+                continue
+        elif not f.is_required():
+            parts[name] = f.get_default(call_default_factory=True)
+    return parts
+
+
 class SweepConfig(Strict):
     """A sweep over config fields (:mod:`ffntsm_cli.sweep`, ``ffntsm sweep``).
 
@@ -299,35 +382,14 @@ def experiment_model():
         @field_validator("controllers")
         @classmethod
         def _unique_labels(cls, v):
-            seen, problems = {}, []
-            for i, c in enumerate(v):
-                if c.label in seen:
-                    problems.append(((i, "label"), f"controller labels must be unique; "
-                                                   f"controllers[{seen[c.label]}] has it too"))
-                seen.setdefault(c.label, i)
+            problems = label_problems([c.label for c in v])
             if problems:
                 raise FieldErrors(problems)
             return v
 
         @model_validator(mode="after")
         def _checks(self):
-            problems = []
-            plant = registry.create(registry.PLANTS, self.plant)
-            msg = plant.validate_initial_state(self.initial_state.x1, self.initial_state.x2)
-            if msg:
-                problems.append((("initial_state", "x1"), msg))
-            if self.metrics.sample_step is not None:
-                ratio = self.metrics.sample_step / self.simulation.dt
-                if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-                    problems.append((("metrics", "sample_step"),
-                                     "must be a whole multiple of simulation.dt = "
-                                     f"{self.simulation.dt:g}"))
-            if self.metrics.window is not None and self.metrics.window[1] > (
-                    self.simulation.t_final + 1e-12):
-                problems.append((("metrics", "window"),
-                                 "must end at or before simulation.t_final = "
-                                 f"{self.simulation.t_final:g}"))
-            problems += _case_problems(self)
+            problems = cross_field_problems({n: getattr(self, n) for n in type(self).model_fields})
             if problems:
                 raise FieldErrors(problems)
             return self
