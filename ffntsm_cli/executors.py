@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
@@ -32,6 +33,9 @@ from ffntsm_cli.kernels import THREADS_ENV
 
 #: The executor names accepted by :func:`make_executor` (``--executor``).
 EXECUTORS = ("process", "local", "dask")
+#: Seconds an interrupted process pool is given to close its queues after its workers are
+#: terminated.
+TERMINATE_TIMEOUT = 10.0
 #: How a missing dask installation is reported.
 DASK_MISSING = ("the dask executor needs dask.distributed, which is not installed: "
                 "pip install 'ffntsm_cli[distributed]'")
@@ -156,7 +160,15 @@ class ProcessExecutor(Executor):
         # the running tasks would otherwise hold the interpreter's exit until they end
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
             proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        # Then wait for the pool's manager thread to see the dead workers and close its queues:
+        # shutdown(wait=False) leaves it racing the interpreter's exit, where its queue feeder
+        # can print an OSError traceback (concurrent.futures, Python < 3.13). A thread with a
+        # timeout makes sure an interrupted sweep never hangs on it.
+        closer = threading.Thread(target=pool.shutdown, kwargs={"wait": True,
+                                                                "cancel_futures": True},
+                                  daemon=True)
+        closer.start()
+        closer.join(timeout=TERMINATE_TIMEOUT)
 
     def close(self) -> None:
         pool, self._pool = self._pool, None
