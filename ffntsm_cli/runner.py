@@ -261,15 +261,42 @@ def run_experiment(config: str | Path, overrides=(), out=None, force: bool = Fal
 
 
 def check_run_dir(run_dir: Path, force: bool) -> None:
-    """Refuse to replace an existing run directory unless ``force`` is given.
+    """Refuse a run directory that cannot be written or must not be replaced.
+
+    Called before anything runs, so that a bad ``--out`` is reported at once, not after the
+    simulations.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory that :func:`staged_dir` will create.
+    force : bool
+        Whether an existing run may be replaced.
 
     Raises
     ------
     FfntsmError
-        When ``run_dir`` exists and ``force`` is False.
+        When ``run_dir`` exists and ``force`` is False; when it is a file, or a non-empty
+        directory that holds no ``manifest.json`` (not a run: ``--force`` does not replace
+        it); or when its nearest existing parent is not a writable directory.
     """
-    if run_dir.exists() and not force:
-        raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
+    run_dir = Path(run_dir)
+    if run_dir.exists() or run_dir.is_symlink():
+        if not run_dir.is_dir():
+            raise FfntsmError(f"{run_dir} is a file, not a run directory; choose another --out")
+        if not force:
+            raise FfntsmError(f"{run_dir} already exists; use --force to replace it")
+        if any(run_dir.iterdir()) and not (run_dir / "manifest.json").is_file():
+            raise FfntsmError(f"{run_dir} is not an ffntsm run directory (no manifest.json); "
+                              "--force replaces only a previous run: choose another --out")
+    parent = run_dir.absolute().parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise FfntsmError(f"{run_dir}: {parent} is a file, not a directory; choose another "
+                          "--out")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise FfntsmError(f"{run_dir}: cannot write in {parent} (permission denied)")
 
 
 @contextmanager
@@ -278,7 +305,8 @@ def staged_dir(run_dir: Path):
 
     The block writes its files into the yielded directory. On success it replaces
     ``run_dir`` (an old run only once the new one is complete); on any exception, including
-    KeyboardInterrupt, the temporary directory is removed and ``run_dir`` is left as it was.
+    KeyboardInterrupt, the temporary directory is removed, and so are the parent directories
+    that this call created, and ``run_dir`` is left as it was.
 
     Parameters
     ----------
@@ -289,17 +317,39 @@ def staged_dir(run_dir: Path):
     ------
     Path
         The temporary directory.
+
+    Raises
+    ------
+    FfntsmError
+        When the directory cannot be created or moved into place (the OS's reason).
     """
-    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    created = [p for p in reversed(run_dir.absolute().parents) if not p.exists()]
     tmp = run_dir.parent / f".tmp-{run_dir.name}-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir()
     try:
-        yield tmp
-        _replace(tmp, run_dir)
+        try:
+            run_dir.parent.mkdir(parents=True, exist_ok=True)
+            if tmp.exists():
+                shutil.rmtree(tmp)
+            tmp.mkdir()
+        except OSError as exc:
+            raise FfntsmError(f"{run_dir}: cannot create the run directory "
+                              f"({exc.strerror or exc})") from None
+        try:
+            yield tmp
+            try:
+                _replace(tmp, run_dir)
+            except OSError as exc:
+                raise FfntsmError(f"{run_dir}: cannot move the run into place "
+                                  f"({exc.strerror or exc})") from None
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        for p in reversed(created):  # the parents this call made, deepest first
+            try:
+                p.rmdir()
+            except OSError:
+                break
         raise
 
 

@@ -115,3 +115,52 @@ def test_report_plugins_are_the_entry_points_and_a_third_party_one_runs(short_co
     assert seen == [["proposed"]]
     assert float((res.run_dir / "peak.txt").read_text()) == res.rows[0]["max_abs_u"]
     assert (res.run_dir / "figures").is_dir()  # the built-in figures report ran as well
+
+
+def _no_simulation(monkeypatch):
+    """Make any simulation fail: a refused --out must be reported before anything runs."""
+    from ffntsm_cli import runner
+
+    def never(*args, **kwargs):
+        raise AssertionError("simulated although --out was refused")
+
+    monkeypatch.setattr(runner, "simulate_all", never)
+
+
+def test_force_does_not_replace_a_file(short_config, tmp_path, monkeypatch):
+    _no_simulation(monkeypatch)
+    target = tmp_path / "notes.txt"
+    target.write_text("precious\n")
+    with pytest.raises(FfntsmError, match=r"notes.txt is a file, not a run directory"):
+        run_experiment(short_config, out=target, force=True)
+    assert target.read_text() == "precious\n"
+    assert sorted(os.listdir(tmp_path)) == ["notes.txt", "short.yaml"]
+
+
+def test_force_does_not_replace_a_directory_that_is_not_a_run(short_config, tmp_path,
+                                                               monkeypatch):
+    _no_simulation(monkeypatch)
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "keep.py").write_text("x = 1\n")
+    with pytest.raises(FfntsmError, match=r"not an ffntsm run directory \(no manifest.json\)"):
+        run_experiment(short_config, out=tmp_path / "src", force=True)
+    assert os.listdir(tmp_path / "src") == ["keep.py"]
+
+
+def test_out_below_a_file_is_refused_before_running(short_config, tmp_path, monkeypatch):
+    _no_simulation(monkeypatch)
+    (tmp_path / "f").write_text("")
+    with pytest.raises(FfntsmError, match=r"f is a file, not a directory; choose another --out"):
+        run_experiment(short_config, out=tmp_path / "f" / "run")
+
+
+def test_failed_write_removes_the_parents_it_created(short_config, tmp_path, monkeypatch):
+    from ffntsm_cli import runner
+
+    def full(tmp, run_dir):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(runner, "_replace", full)
+    with pytest.raises(FfntsmError, match=r"cannot move the run into place \(No space left"):
+        run_experiment(short_config, out=tmp_path / "a" / "b" / "run")
+    assert sorted(os.listdir(tmp_path)) == ["short.yaml"]
