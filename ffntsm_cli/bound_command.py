@@ -171,13 +171,17 @@ def bound_record(spec: Spec, params: dict[str, float]) -> dict[str, Any]:
 
 
 def _s(v: float | None, digits: int = 4) -> str:
+    """A time in seconds: ``digits`` decimals from 1e-3 s to 1e6 s, else ``digits``
+    significant digits (so that 1e-12 s is not shown as 0.0000 nor 1e200 s in 200 digits)."""
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "—"
-    return f"{v:.{digits}f}"
+    if v == 0 or 1e-3 <= abs(v) < 1e6:
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits}g}"
 
 
 def _parts(parts: dict[str, float]) -> str:
-    return " + ".join(f"{k} {v:.4f}" for k, v in parts.items())
+    return " + ".join(f"{k} {_s(v)}" for k, v in parts.items())
 
 
 def _params_text(params: dict[str, Any]) -> str:

@@ -31,6 +31,7 @@ e.g. ``"m2 = 0.4: must satisfy 1/2 < m2 < 1 (Theorem 2)"``.  Non-finite values a
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -1015,7 +1016,8 @@ def design_gains(
         If ``free`` is empty, repeats a name, names an unknown parameter or a parameter that is
         not a speed gain; if ``target`` is not a positive finite number; or if ``target`` lies
         outside ``(inf, sup)`` of :func:`bound_range`, with the reason (e.g. the parts of the
-        bound that do not depend on the free gains).
+        bound that do not depend on the free gains), or if it needs gains beyond the
+        floating-point range (e.g. ``target = 1e-300``).
     RuntimeError
         If the root finder does not meet the ``1e-9`` relative accuracy.
 
@@ -1071,17 +1073,42 @@ def design_gains(
     f0 = f(0.0)
     if f0 == 0.0:
         return _scaled(params, free, 1.0)
+    # ln c within which every scaled gain stays a finite, normal float (one e of margin)
+    sizes = [abs(float(params[n])) for n in free]
+    u_max = math.log(sys.float_info.max) - math.log(max(sizes)) - 1.0
+    u_min = math.log(sys.float_info.min) - math.log(min(sizes)) + 1.0
+
+    def beyond(u: float) -> ValueError:
+        way = "larger" if u > 0 else "smaller"
+        return ValueError(
+            f"target {_fmt(target)} s needs {names} about {math.exp(u):.3g} times {way} or "
+            f"more than given: beyond floating-point range"
+        )
+
+    def g(u: float) -> float:
+        try:
+            value = f(u)
+        except (ValueError, OverflowError, ZeroDivisionError, FloatingPointError):
+            raise beyond(u) from None
+        if not math.isfinite(value):
+            raise beyond(u)
+        return value
+
     step = 1.0
     for _ in range(12):  # |ln c| up to 4095: far beyond any finite bound's useful range
         if f0 > 0.0:  # bound too long: increase the gains
-            hi = lo + step
-            if f(hi) < 0.0:
+            hi = min(lo + step, u_max)
+            if g(hi) < 0.0:
                 break
+            if hi >= u_max:
+                raise beyond(u_max)
             lo = hi
         else:  # bound too short: decrease the gains
-            lo = hi - step
-            if f(lo) > 0.0:
+            lo = max(hi - step, u_min)
+            if g(lo) > 0.0:
                 break
+            if lo <= u_min:
+                raise beyond(u_min)
             hi = lo
         step *= 2.0
     else:

@@ -294,3 +294,20 @@ def test_config_errors():
     assert "--set and --run apply to CONFIG only" in refused("--set", "a=1")
     msg = refused(CONFIGS / "sip_compare.yaml", "--set", "controllers.0.m2=0.3")
     assert "m2 = 0.3: must satisfy 1/2 < m2 < 1 (Theorem 2)" in msg
+
+
+def test_tiny_and_huge_times_keep_their_digits():
+    # 4 decimals turned 1e-12 s into "0.0000" and 5e299 s into a 300-digit number
+    res = bound("--target", "1e-12", "--lemma", "1", "--free", "alpha1,beta1")
+    out = " ".join(res.stdout.split())
+    assert "T_max = 1e-12 s (outer 3.571e-13 + inner 6.429e-13)" in out
+    out = bound("--target", "1e300").stdout
+    assert "(reaching 5e+299 + sliding 5e+299)" in " ".join(out.split())
+    res = bound("--theorem", "1", "--alpha1", "1e300")
+    assert "1.555e-297" in res.stdout and "0.0000" not in res.stdout
+
+
+def test_target_beyond_the_float_range_is_refused():
+    msg = refused("--target", "1e-310")
+    assert msg == ("error: target 1e-310 s needs alpha1, beta1, alpha2, beta2 about 6.61e+307 "
+                   "times larger or more than given: beyond floating-point range\n")

@@ -413,6 +413,22 @@ def test_design_unreachable_target_gives_reason():
     assert B.bound_range(B.theorem2_tmax, params, list(B.SPEED_GAINS["theorem2_tmax"]))[0] == 0.0
 
 
+@pytest.mark.parametrize("target", [1e-300, 1e300])
+def test_design_reaches_targets_at_the_ends_of_the_float_range(target):
+    # the doubling of ln c overshot exp's range (OverflowError) or underflowed the gains to 0
+    free = list(B.SPEED_GAINS["theorem2_tmax"])
+    design = B.design_gains(B.theorem2_tmax, PAPER, free, target)
+    assert abs(B.theorem2_tmax(**design).t_max - target) <= 1e-9 * target
+
+
+@pytest.mark.parametrize("target,way", [(1e-310, "larger"), (1e308, "smaller")])
+def test_design_beyond_the_float_range_is_a_value_error(target, way):
+    free = list(B.SPEED_GAINS["theorem2_tmax"])
+    with pytest.raises(ValueError, match=rf"needs alpha1, beta1, alpha2, beta2 about .* times "
+                                         rf"{way} or more than given: beyond floating-point"):
+        B.design_gains(B.theorem2_tmax, PAPER, free, target)
+
+
 def test_design_rejects_bad_arguments():
     params = dict(l1=1.0, l2=1.0, m1=2.0, m2=0.5)
     with pytest.raises(ValueError, match="not a speed gain"):
