@@ -23,8 +23,12 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import threading
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from typing import Any
 
 from ffntsm_cli.errors import FfntsmError
@@ -210,9 +214,13 @@ class DaskExecutor(Executor):
             self.workers = sum(w.get("nthreads", 1) for w in info["workers"].values()) or 1
         else:
             self.workers = int(workers or os.cpu_count() or 1)
-            self._cluster = distributed.LocalCluster(
-                n_workers=self.workers, threads_per_worker=1, processes=processes,
-                dashboard_address=None, silence_logs=logging.ERROR)
+            with _workers_ignore_sigint(processes), warnings.catch_warnings():
+                # the scheduler's HTTP server falls back to a free port when another cluster
+                # holds 8787 (no dashboard is served): not worth a multi-line warning
+                warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self.workers, threads_per_worker=1, processes=processes,
+                    dashboard_address=None, silence_logs=logging.ERROR)
             self.client = distributed.Client(self._cluster)
         if scheduler or processes:
             self.client.register_plugin(_one_thread_plugin(distributed)(),
@@ -242,6 +250,32 @@ class DaskExecutor(Executor):
         cluster, self._cluster = self._cluster, None
         if cluster is not None:
             cluster.close()
+
+
+@contextmanager
+def _workers_ignore_sigint(processes: bool):
+    """Start worker processes with SIGINT ignored, so that Ctrl-C, which a terminal sends to
+    the whole process group, reaches only this process: it stops the cluster, and the workers
+    print no tracebacks.
+
+    The workers inherit the disposition when they are spawned (a Python handler would be reset
+    to the default in them), so SIGINT is ignored in this process too while the block runs,
+    i.e. while the cluster starts; the previous handler is restored afterwards.
+
+    Parameters
+    ----------
+    processes : bool
+        Whether the workers are processes (threads share this process's handler: nothing to
+        do), as for :class:`DaskExecutor`.
+    """
+    if not processes or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _one_thread_plugin(distributed):

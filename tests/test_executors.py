@@ -133,3 +133,47 @@ def test_make_executor_checks_its_options():
                           (("process", None, "tcp://x:1"), "applies to --executor dask only")):
         with pytest.raises(FfntsmError, match=message):
             make_executor(*args)
+
+
+def _spawned_children(pid: int) -> int:
+    """How many ``multiprocessing`` spawn children the process ``pid`` has (Linux /proc)."""
+    count = 0
+    for entry in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                spawned = b"spawn_main" in f.read()
+        except (OSError, ValueError, IndexError):
+            continue
+        count += ppid == pid and spawned
+    return count
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table in /proc")
+def test_ctrl_c_on_a_dask_local_cluster_prints_one_line(tmp_path):
+    # Ctrl-C reaches the whole process group: the LocalCluster's workers printed tracebacks
+    pytest.importorskip("distributed")
+    import signal
+    import subprocess
+    import time
+
+    from .conftest import SHORT
+
+    # many short tasks: the workers are often in Python (or idle), where a signal is handled
+    cfg = write(tmp_path, SHORT)
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "-m", "ffntsm_cli", "sweep", str(cfg), "--out",
+                             str(out), "--executor", "dask", "--workers", "2", "--over",
+                             "controllers.0.alpha1=linspace(0.5, 3, 10000)"],
+                            stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while _spawned_children(proc.pid) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(6.0)  # the cluster is up (SIGINT is ignored while it starts), tasks run
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["interrupted: no run directory was written"]
+    assert sorted(os.listdir(tmp_path)) == ["x.yaml"]
