@@ -477,17 +477,20 @@ def _items(axes, values) -> list[str]:
     return [f"{a.key}={fmt(v)}" for a, v in zip(axes, values, strict=True)]
 
 
-def _apply(doc: dict, axes, values) -> None:
+def _apply(doc: dict, axes, values, origins=None) -> None:
     for a, v in zip(axes, values, strict=True):
         item = f"{a.key}={fmt(v)}"
         try:
             apply_override(doc, a.path, copy.deepcopy(v), item)
         except ConfigError as exc:
             text = exc.lines[0].removeprefix(f"command line --set {item}: ")
-            raise ConfigError(f"sweep.over.{a.key}: {text}") from None
+            origin = (origins or {}).get(a.key)
+            where = f"command line {origin}: " if origin else ""
+            raise ConfigError(f"{where}sweep.over.{a.key}: {text}") from None
 
 
-def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str) -> list[Group]:
+def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str,
+            origins: dict[str, str] | None = None) -> list[Group]:
     """Apply and validate every point; group the points that differ only in initial state.
 
     A point is the base document with its values applied by ``apply_override`` (controllers
@@ -496,6 +499,20 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str) -> lis
     their initial state (``InitialState`` and the plant's ``validate_initial_state``); a point
     that fails that check is validated in full, so its error is exactly the one of
     ``ffntsm run --set``.
+
+    Parameters
+    ----------
+    data : dict
+        The base document (after ``--set``).
+    axes : list of Axis
+        The swept fields.
+    points : list of tuple
+        One value per axis for each point (:func:`expand`).
+    name : str
+        The config file, for the errors.
+    origins : dict of str to str, optional
+        Axis key -> where it was given on the command line (``"--over ITEM"``); an axis whose
+        path does not fit the document is then reported as coming from there, not the file.
 
     Returns
     -------
@@ -515,9 +532,11 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str) -> lis
     paths = [a.path for a in axes]
     if points:  # a path that does not fit the document is an error of the axis, not a point
         try:
-            _apply(copy.deepcopy(base), axes, points[0])
+            _apply(copy.deepcopy(base), axes, points[0], origins)
         except ConfigError as exc:
-            raise ConfigError(f"{name}: {exc.lines[0]}") from None
+            line = exc.lines[0]
+            raise ConfigError(line if line.startswith("command line ") else f"{name}: {line}"
+                              ) from None
     groups: dict[str, Group] = {}
     plants: dict[str, Any] = {}
     first_error, bad = None, 0
@@ -814,7 +833,8 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     check_run_dir(run_dir, force)
     axes = axes_of(spec)
     points = expand(axes, spec.mode, spec.samples, spec.seed)
-    groups = prepare(data, axes, points, str(config))
+    origins = {parse_over(item)[0]: f"--over {item}" for item in over}
+    groups = prepare(data, axes, points, str(config), origins)
     tasks, users = plan(groups, chunk_size)
     validated = time.perf_counter()
     n_ctrl = len(experiment.controllers)

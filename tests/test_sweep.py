@@ -318,8 +318,9 @@ def test_command_line_spec_errors_are_one_line(tmp_path):
             "argument(s)",
         ("--over", "controllers.0.alpha1"):
             "error: command line --over controllers.0.alpha1: expected PATH=SPEC",
-        ("--over", "controllers.5.alpha1=[1]"):
-            f"error: {cfg}: sweep.over.controllers.5.alpha1: controllers[5] does not exist",
+        ("--over", "controllers.5.alpha1=[1]"):  # named the file, which has no such axis
+            "error: command line --over controllers.5.alpha1=[1]: "
+            "sweep.over.controllers.5.alpha1: controllers[5] does not exist",
         ("--over", "a=[1]", "--mode", "random"):
             "error: command line --mode random: sweep.mode: mode: random needs samples",
         ("--over", "a=[1]", "--samples", "3"):
@@ -491,3 +492,12 @@ def test_example_config_sweeps(tmp_path):
     exp, _ = load_experiment(cfg)
     assert exp.sweep.over == {"controllers.0.alpha1": "linspace(0.5, 3, 11)",
                               "controllers.0.beta1": [1, 2]}
+
+
+def test_an_axis_path_of_the_file_that_does_not_fit_names_the_file(tmp_path):
+    cfg = write(tmp_path, TWO + "sweep:\n  over:\n    controllers.5.alpha1: [1, 2]\n")
+    res = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "s")])
+    assert res.exit_code == 1
+    assert res.stderr.splitlines() == [
+        f"error: {cfg}: sweep.over.controllers.5.alpha1: controllers[5] does not exist (the "
+        "list has 2 entries)"]
