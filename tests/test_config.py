@@ -73,7 +73,24 @@ def test_too_few_steps(tmp_path):
 
 def test_override_is_reported_as_command_line(tmp_path):
     lines = _err(tmp_path, SHORT, ["controllers.0.m2=0.4"])
-    assert lines[0].startswith("command line --set controllers.0.m2=0.4 controllers[0].m2 = 0.4")
+    assert lines[0].startswith("command line --set controllers.0.m2=0.4: controllers[0].m2 = 0.4")
+
+
+def test_override_of_a_field_the_file_lacks_is_reported_as_command_line(tmp_path):
+    lines = _err(tmp_path, SHORT, ["nonexist.x=1"])
+    assert lines[0] == "command line --set nonexist.x=1: nonexist: unknown field (not allowed here)"
+    lines = _err(tmp_path, SHORT, ["simulation.dtt=1"])
+    assert lines[0].startswith("command line --set simulation.dtt=1: simulation.dtt: unknown")
+
+
+@pytest.mark.parametrize("item", ["controllers.x.alpha1=2", "controllers.3.alpha1=2",
+                                  "controllers.x=2"])
+def test_override_list_index_must_be_a_whole_number_in_range(tmp_path, item):
+    lines = _err(tmp_path, SHORT, [item])
+    bad = item.split(".")[1].split("=")[0]
+    shown = repr(int(bad)) if bad.isdigit() else repr(bad)
+    assert lines == [f"command line --set {item}: controllers is a list; its index must be a "
+                     f"whole number from 0 to 0, got {shown}"]
 
 
 def test_override_changes_value_and_source(tmp_path):

@@ -320,7 +320,8 @@ def test_command_line_spec_errors_are_one_line(tmp_path):
             "error: command line --over controllers.0.alpha1: expected PATH=SPEC",
         ("--over", "controllers.5.alpha1=[1]"):  # named the file, which has no such axis
             "error: command line --over controllers.5.alpha1=[1]: "
-            "sweep.over.controllers.5.alpha1: controllers[5] does not exist",
+            "sweep.over.controllers.5.alpha1: controllers is a list; its index must be a whole "
+            "number from 0 to 1, got 5",
         ("--over", "a=[1]", "--mode", "random"):
             "error: command line --mode random: sweep.mode: mode: random needs samples",
         ("--over", "a=[1]", "--samples", "3"):
@@ -499,5 +500,5 @@ def test_an_axis_path_of_the_file_that_does_not_fit_names_the_file(tmp_path):
     res = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "s")])
     assert res.exit_code == 1
     assert res.stderr.splitlines() == [
-        f"error: {cfg}: sweep.over.controllers.5.alpha1: controllers[5] does not exist (the "
-        "list has 2 entries)"]
+        f"error: {cfg}: sweep.over.controllers.5.alpha1: controllers is a list; its index must "
+        "be a whole number from 0 to 1, got 5"]

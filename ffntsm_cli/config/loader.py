@@ -83,11 +83,18 @@ class Source:
         self.overrides = overrides
 
     def where(self, path: Path_) -> str:
-        """``file:line:col`` of ``path`` (or of its nearest ancestor), or the command line."""
+        """``file:line:col`` of ``path`` (or of its nearest ancestor), or the command line
+        (an override of ``path``, of an ancestor, or below it when the file has no such
+        field)."""
         for n in range(len(path), -1, -1):
             if path[:n] in self.overrides:
-                return f"command line --set {self.overrides[path[:n]]}"
+                return f"command line --set {self.overrides[path[:n]]}:"
             if path[:n] in self.positions:
+                if n < len(path):  # not in the file: an override may have created it
+                    below = [item for p, item in self.overrides.items()
+                             if p[:len(path)] == tuple(path)]
+                    if below:
+                        return f"command line --set {below[0]}:"
                 line, col = self.positions[path[:n]]
                 return f"{self.name}:{line}:{col}"
         return self.name
@@ -220,8 +227,9 @@ def apply_override(data: Any, path: Path_, value: Any, item: str) -> None:
     for i, part in enumerate(path[:-1]):
         if isinstance(cur, list):
             if not isinstance(part, int) or not 0 <= part < len(cur):
-                raise ConfigError(f"command line --set {item}: {format_path(path[:i + 1])} "
-                                  f"does not exist (the list has {len(cur)} entries)")
+                raise ConfigError(f"command line --set {item}: {format_path(path[:i])} is a "
+                                  f"list; its index must be a whole number from 0 to "
+                                  f"{len(cur) - 1}, got {part!r}")
             cur = cur[part]
         elif isinstance(cur, dict):
             if part not in cur or not isinstance(cur[part], dict | list):
@@ -233,7 +241,9 @@ def apply_override(data: Any, path: Path_, value: Any, item: str) -> None:
     last = path[-1]
     if isinstance(cur, list):
         if not isinstance(last, int) or not 0 <= last < len(cur):
-            raise ConfigError(f"command line --set {item}: index {last} out of range")
+            raise ConfigError(f"command line --set {item}: {format_path(path[:-1])} is a "
+                              f"list; its index must be a whole number from 0 to "
+                              f"{len(cur) - 1}, got {last!r}")
     elif not isinstance(cur, dict):
         raise ConfigError(f"command line --set {item}: {format_path(path[:-1])} "
                           "is not a mapping or a list")

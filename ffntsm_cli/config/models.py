@@ -271,13 +271,13 @@ def validated_parts(model, data: dict) -> dict:
     parts = {}
     for name, f in model.model_fields.items():
         key = f.alias or name
-        if key in data:
-            try:
-                parts[name] = TypeAdapter(f.annotation).validate_python(data[key])
-            except (ValidationError, TypeError, ValueError, RecursionError):
-                continue
-        elif not f.is_required():
-            parts[name] = f.get_default(call_default_factory=True)
+        if key not in data and f.is_required():
+            continue
+        try:
+            parts[name] = (TypeAdapter(f.annotation).validate_python(data[key]) if key in data
+                           else f.get_default(call_default_factory=True))
+        except (ValidationError, TypeError, ValueError, RecursionError):
+            continue  # reported by the first validation (a default is valid unless patched)
     return parts
 
 
