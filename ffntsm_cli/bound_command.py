@@ -125,6 +125,16 @@ def resolve_parameters(given: dict[str, str | None]) -> dict[str, float]:
     return p
 
 
+def _named(msg: str, derived) -> str:
+    """``msg`` with a parameter that was not given, but taken from another option, named as
+    such (``l1 = -1`` becomes ``l1 (from --alpha1) = -1``)."""
+    sources = {"l1": "alpha1", "l2": "beta1", **LEMMA2_DEFAULTS}
+    for name in derived:
+        if msg.startswith(f"{name} = "):
+            return f"{name} (from --{sources[name]}) = " + msg[len(f"{name} = "):]
+    return msg
+
+
 def _kwargs(spec: Spec, params: dict[str, float], reading: str) -> dict[str, Any]:
     kw: dict[str, Any] = {a: params[a] for a in spec.args}
     if spec.key == "theorem2":
@@ -227,17 +237,17 @@ def _signed(v: float | None) -> str:
 # modes
 
 
-def _bounds_mode(params, keys: list[str], as_json: bool) -> None:
+def _bounds_mode(params, keys: list[str], as_json: bool, derived=frozenset()) -> None:
     records, errors = [], []
     for key in keys:
         try:
             records.append(bound_record(SPECS[key], params))
         except ValueError as exc:
             if len(keys) == 1:
-                raise
+                raise ValueError(_named(str(exc), derived)) from None
             errors.append((SPECS[key].title, str(exc)))
     if not records:
-        raise ValueError("; ".join(msg for _, msg in errors))
+        raise ValueError("; ".join(dict.fromkeys(_named(msg, derived) for _, msg in errors)))
     if as_json:
         data = records[0] if len(keys) == 1 else {
             "bounds": records, "not_applicable": {t: m for t, m in errors}, "parameters": params}
@@ -458,8 +468,8 @@ def bound(
                                                 help="Only Theorem 1 (7) or 2 (20).")] = None,
     lemma: Annotated[int | None, typer.Option(min=1, max=2,
                                               help="Only Lemma 1 (5) or 2 (15).")] = None,
-    reading: Annotated[str, typer.Option(
-        help="Reading of (20) for --target: printed or consistent.")] = "printed",
+    reading: Annotated[str | None, typer.Option(
+        help="Reading of (20) for --target: printed (default) or consistent.")] = None,
     settle: Annotated[list[float] | None, typer.Option(
         help="Exact settling time T(z0) of (6) and (4) from this z0 (repeatable).")] = None,
     plot: Annotated[Path | None, typer.Option(
@@ -482,6 +492,10 @@ def bound(
     try:
         if theorem is not None and lemma is not None:
             raise ValueError("choose one of --theorem and --lemma")
+        if reading is not None and target is None:
+            raise ValueError("--reading applies to --target only (the table shows both "
+                             "readings of (20))")
+        reading = "printed" if reading is None else reading
         if reading not in B.THEOREM2_READINGS:
             raise ValueError(f"--reading {reading!r}: must be one of "
                              f"{', '.join(B.THEOREM2_READINGS)}")
@@ -514,7 +528,8 @@ def bound(
                                  "drop --theorem/--lemma")
             _settle_mode(params, list(settle or []), plot, as_json)
         else:
-            _bounds_mode(params, [key] if key else list(SPECS), as_json)
+            derived = {k for k in ("l1", "l2", *LEMMA2_DEFAULTS) if given.get(k) is None}
+            _bounds_mode(params, [key] if key else list(SPECS), as_json, derived)
     except FfntsmError as exc:
         _fail(exc.lines)
     except (ValueError, RuntimeError, OSError) as exc:

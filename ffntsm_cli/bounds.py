@@ -960,7 +960,9 @@ def _check_design_args(bound_fn, params, free) -> None:
     allowed = SPEED_GAINS.get(name)
     for g in free:
         if g not in params:
-            raise ValueError(f"free gain {g!r} is not among the parameters {sorted(params)}")
+            gains = allowed or sorted(k for k, v in params.items() if not isinstance(v, str))
+            raise ValueError(f"free gain {g!r} is not a parameter of this bound; choose from "
+                             f"{', '.join(gains)}")
         if allowed is not None and g not in allowed:
             raise ValueError(
                 f"{g!r} is not a speed gain of {name} (the bound must decrease when it grows); "

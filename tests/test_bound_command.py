@@ -133,9 +133,20 @@ def test_lemma2_parameters_default_to_the_controllers_and_can_be_set():
     (("--m2", "1/0"), "divides by zero"),
     (("--theorem", 1, "--lemma", 1), "choose one of --theorem and --lemma"),
     (("--reading", "other", "--target", 3), "--reading 'other'"),
+    (("--reading", "consistent"), "--reading applies to --target only"),
+    (("--target", 3, "--free", "foo"),
+     "free gain 'foo' is not a parameter of this bound; choose from alpha1, beta1, alpha2, beta2"),
+    (("--theorem", 1, "--alpha1", -1), "l1 (from --alpha1) = -1: must satisfy l1 > 0"),
+    (("--lemma", 1, "--l1", -2), "l1 = -2: must satisfy l1 > 0 (Lemma 1)"),
 ])
 def test_ranges_are_refused_naming_the_theorem(args, message):
     assert message in refused(*args)
+
+
+def test_a_gain_no_bound_accepts_names_the_option_it_came_from():
+    msg = refused("--alpha1", -1)
+    assert msg.count("(from --alpha1)") == 3 and "alpha1 = -1: must satisfy alpha1 > 0" in msg
+    assert msg.count("l1 (from --alpha1) = -1: must satisfy l1 > 0 (Lemma 1)") == 1
 
 
 def test_theorem1_accepts_m2_below_one_half_but_theorem2_does_not():

@@ -436,7 +436,7 @@ def test_design_rejects_bad_arguments():
     with pytest.raises(ValueError, match="not a speed gain"):
         B.design_gains(B.li_tmax, dict(k1=1, a1=1.5, k2=1, a2=8, alpha=10, beta=10,
                                        gamma1=1.5, gamma2=2 / 3), ["k2"], 5.0)
-    with pytest.raises(ValueError, match="not among the parameters"):
+    with pytest.raises(ValueError, match="is not a parameter of this bound; choose from l1, l2"):
         B.design_gains(B.theorem1_tmax, params, ["alpha"], 1.0)
     with pytest.raises(ValueError, match="target"):
         B.design_gains(B.theorem1_tmax, params, ["l1"], -1.0)
