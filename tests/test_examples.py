@@ -22,13 +22,13 @@ EXAMPLES = ROOT / "examples"
 PLUGIN = EXAMPLES / "custom_controller"
 
 
-@pytest.fixture
-def plugin_env(tmp_path):
-    """Environment in which the example plugin is installed (entry points included)."""
-    meta = tomllib.loads((PLUGIN / "pyproject.toml").read_text())
-    project = meta["project"]
-    dist = tmp_path / "site" / (f"{project['name'].replace('-', '_')}-{project['version']}"
-                                ".dist-info")
+PLANT = EXAMPLES / "custom_plant"
+
+
+def _install(site, package):
+    """What ``pip install`` leaves for ``package``: a dist-info with its entry points."""
+    project = tomllib.loads((package / "pyproject.toml").read_text())["project"]
+    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
     dist.mkdir(parents=True)
     (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\n"
                                    f"Version: {project['version']}\n")
@@ -37,7 +37,14 @@ def plugin_env(tmp_path):
         lines.append(f"[{group}]")
         lines += [f"{name} = {value}" for name, value in eps.items()]
     (dist / "entry_points.txt").write_text("\n".join(lines) + "\n")
-    path = os.pathsep.join([str(tmp_path / "site"), str(PLUGIN), str(ROOT)])
+
+
+@pytest.fixture
+def plugin_env(tmp_path):
+    """Environment in which both example plugins are installed (entry points included)."""
+    for package in (PLUGIN, PLANT):
+        _install(tmp_path / "site", package)
+    path = os.pathsep.join([str(tmp_path / "site"), str(PLUGIN), str(PLANT), str(ROOT)])
     return {**os.environ, "PYTHONPATH": path}
 
 
@@ -98,3 +105,56 @@ def _numbers(text: str) -> tuple[float, float]:
     bound = float(line.split("bound ")[1].split(" s")[0])
     measured = float(line.split("measured convergence ")[1].split(" s")[0])
     return bound, measured
+
+
+def test_plant_plugin_free_response_is_the_damped_oscillator(plugin_env, tmp_path):
+    """Open loop, no disturbance: x1(t) = e^(-zeta w t)(x0 cos(wd t) + (v0 + zeta w x0)/wd sin)."""
+    m, k, c, x0, v0 = 2.0, 8.0, 0.5, 1.5, -0.5
+    cfg = tmp_path / "free.yaml"
+    cfg.write_text(f"""\
+name: free
+plant: {{type: mass_spring_damper, m: {m}, k: {k}, c: {c}, x_max: 5}}
+initial_state: {{x1: {x0}, x2: {v0}}}
+controllers: [{{type: open_loop, label: free}}]
+simulation: {{dt: 0.001, t_final: 6}}
+output: {{figures: {{}}}}
+""")
+    res = _ffntsm(plugin_env, "run", cfg, "--out", tmp_path / "f")
+    assert res.returncode == 0, res.stderr
+    data = np.genfromtxt(tmp_path / "f" / "timeseries" / "free.csv", delimiter=",", names=True)
+    w = math.sqrt(k / m)
+    zeta = c / (2 * math.sqrt(k * m))
+    wd = w * math.sqrt(1 - zeta**2)
+    t = data["t"]
+    exact = np.exp(-zeta * w * t) * (x0 * np.cos(wd * t)
+                                     + (v0 + zeta * w * x0) / wd * np.sin(wd * t))
+    np.testing.assert_allclose(data["x1"], exact, rtol=0, atol=1e-10)
+
+
+def test_plant_plugin_regulate_config_runs_and_leaving_the_stroke_is_reported(plugin_env,
+                                                                              tmp_path):
+    res = _ffntsm(plugin_env, "run", PLANT / "regulate.yaml", "--out", tmp_path / "r")
+    assert res.returncode == 0, res.stderr
+    rows = {r["label"]: r for r in csv.DictReader(open(tmp_path / "r" / "metrics.csv"))}
+    assert all(r["status"] == "ok" for r in rows.values())
+    assert float(rows["proposed"]["convergence_time"]) < 8.0
+    outside = _ffntsm(plugin_env, "validate", PLANT / "regulate.yaml", "--set",
+                      "initial_state.x1=6")
+    assert outside.returncode == 1
+    assert outside.stderr.splitlines()[0] == (
+        "error: command line --set initial_state.x1=6: initial_state.x1 = 6: initial state "
+        "must lie in the valid region |x1| < x_max (the stroke)")
+    # a reference beyond the stroke drives the mass out of it: the run stops and says when
+    away = _ffntsm(plugin_env, "run", PLANT / "regulate.yaml", "--out", tmp_path / "a",
+                   "--set", "reference=6*sin(t)")
+    assert away.returncode == 1
+    errors = [line for line in away.stderr.splitlines() if line.startswith("error: ")]
+    for label in ("proposed", "polyakov"):
+        line = next(x for x in errors if f"controller {label!r}" in x)
+        assert "state left the valid region |x1| < x_max (the stroke) at t = " in line
+        t_fail = float(line.split(" at t = ")[1].split(" s")[0])
+        assert 0.0 < t_fail < 8.0
+        x1 = float(line.split("(x1 = ")[1].split(",")[0])
+        assert abs(x1) >= 5.0  # the first state found outside the stroke
+    rows = list(csv.DictReader(open(tmp_path / "a" / "metrics.csv")))
+    assert [r["status"] for r in rows] == ["failed", "failed"]
