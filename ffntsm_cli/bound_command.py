@@ -312,12 +312,16 @@ def _target_mode(params, key: str, reading: str, target: float, free: str | None
     achieved = spec.fn(**design)
     scale = design[names[0]] / kw[names[0]]
     numbers = {k: v for k, v in design.items() if k != "reading"}
+    # Theorem 2's parameters are the proposed controller's fields: ready-made overrides
+    overrides = ([f"controllers.0.{k}={numbers[k]!r}" for k in names] if key == "theorem2"
+                 else [])
     if as_json:
         data = {"bound": key, "formula": achieved.formula, "equation": achieved.equation,
                 "target": target, "t_max": achieved.t_max, "parts": dict(achieved.parts),
                 "free": names, "scale": scale, "parameters": numbers}
         if key == "theorem2":
             data["reading"] = reading
+            data["set"] = overrides
         typer.echo(json.dumps(data, indent=2))
         return
     table = Table(title=f"Gains for T_max = {target:g} s")
@@ -330,6 +334,11 @@ def _target_mode(params, key: str, reading: str, target: float, free: str | None
     out.print(f"bound: {achieved.formula}", highlight=False, markup=False)
     out.print(f"* scaled together by {scale:.10g}; T_max = {achieved.t_max:.12g} s "
               f"({_parts(achieved.parts)})", highlight=False, markup=False)
+    if overrides:
+        out.print("for a proposed controller at controllers.0 of an experiment (ffntsm run "
+                  "CONFIG ...):", highlight=False, markup=False)
+        out.print("  " + " ".join(f"--set {o}" for o in overrides), highlight=False,
+                  markup=False, soft_wrap=True)
 
 
 def _measured(path: Path) -> dict[str, float] | None:

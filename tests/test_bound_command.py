@@ -322,3 +322,17 @@ def test_target_beyond_the_float_range_is_refused():
     msg = refused("--target", "1e-310")
     assert msg == ("error: target 1e-310 s needs alpha1, beta1, alpha2, beta2 about 6.61e+307 "
                    "times larger or more than given: beyond floating-point range\n")
+
+
+def test_target_overrides_give_a_config_whose_controller_bound_is_the_target():
+    data = bound_json("--target", 3, "--free", "alpha1,beta1,alpha2,beta2")
+    assert data["set"] == [f"controllers.0.{k}={data['parameters'][k]!r}"
+                           for k in ("alpha1", "beta1", "alpha2", "beta2")]
+    from ffntsm_cli import registry
+    from ffntsm_cli.config import load_experiment
+
+    exp, _ = load_experiment(CONFIGS / "sip_proposed.yaml", data["set"])
+    ctrl = registry.create(registry.CONTROLLERS, exp.controllers[0])
+    assert ctrl.bound().t_max == pytest.approx(3.0, rel=1e-9)
+    text = bound("--target", 3).stdout
+    assert " ".join(f"--set {o}" for o in data["set"]) in text.replace("\n", "")
