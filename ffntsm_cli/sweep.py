@@ -778,6 +778,67 @@ def sweep_dir_for(experiment, out) -> Path:
         Path(experiment.output.directory) / f"{experiment.name}_sweep")
 
 
+@dataclass
+class SweepPlan:
+    """A sweep validated and planned, nothing run yet (:func:`plan_sweep`).
+
+    Attributes
+    ----------
+    experiment : Experiment
+        The base config.
+    spec : SweepConfig
+        The effective spec (a random sweep's seed drawn when it had none).
+    run_dir : Path
+        The run directory the sweep would write.
+    axes : list
+        The swept fields and their values.
+    points : list of tuple
+        One tuple of values per point, in axis order.
+    groups, tasks, users : list
+        The points grouped by the runs they share, the tasks of :func:`plan` and which
+        points' rows each task gives.
+    """
+
+    experiment: Any
+    spec: SweepConfig
+    run_dir: Path
+    axes: list
+    points: list
+    groups: list
+    tasks: list
+    users: list
+
+
+def plan_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=None,
+               metric=None, plot=None, out=None, force: bool = False,
+               chunk_size: int | None = None) -> SweepPlan:
+    """Validate a sweep and every one of its points, and plan its tasks, without running.
+
+    The parameters are those of :func:`run_sweep`; ``ffntsm sweep --dry-run`` prints the plan.
+
+    Returns
+    -------
+    SweepPlan
+
+    Raises
+    ------
+    ConfigError
+        Invalid config, spec or point, or the run directory exists and ``force`` is False.
+    """
+    experiment, data, spec = load_sweep(config, overrides, over, mode=mode, samples=samples,
+                                        seed=seed, metric=metric, plot=plot)
+    if spec.mode == "random" and spec.seed is None:
+        spec = spec.model_copy(update={"seed": secrets.randbelow(2**32)})
+    run_dir = sweep_dir_for(experiment, out)
+    check_run_dir(run_dir, force)
+    axes = axes_of(spec)
+    points = expand(axes, spec.mode, spec.samples, spec.seed)
+    origins = {parse_over(item)[0]: f"--over {item}" for item in over}
+    groups = prepare(data, axes, points, str(config), origins)
+    tasks, users = plan(groups, chunk_size)
+    return SweepPlan(experiment, spec, run_dir, axes, points, groups, tasks, users)
+
+
 def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=None,
               metric=None, plot=None, out=None, force: bool = False, executor="process",
               workers: int | None = None, scheduler: str | None = None,
@@ -825,17 +886,11 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     from ffntsm_cli.executors import Executor, make_executor
 
     start = time.perf_counter()
-    experiment, data, spec = load_sweep(config, overrides, over, mode=mode, samples=samples,
-                                        seed=seed, metric=metric, plot=plot)
-    if spec.mode == "random" and spec.seed is None:
-        spec = spec.model_copy(update={"seed": secrets.randbelow(2**32)})
-    run_dir = sweep_dir_for(experiment, out)
-    check_run_dir(run_dir, force)
-    axes = axes_of(spec)
-    points = expand(axes, spec.mode, spec.samples, spec.seed)
-    origins = {parse_over(item)[0]: f"--over {item}" for item in over}
-    groups = prepare(data, axes, points, str(config), origins)
-    tasks, users = plan(groups, chunk_size)
+    sp = plan_sweep(config, overrides, over, mode=mode, samples=samples, seed=seed,
+                    metric=metric, plot=plot, out=out, force=force, chunk_size=chunk_size)
+    experiment, spec, run_dir, axes, points = sp.experiment, sp.spec, sp.run_dir, sp.axes, \
+        sp.points
+    groups, tasks, users = sp.groups, sp.tasks, sp.users
     validated = time.perf_counter()
     n_ctrl = len(experiment.controllers)
     remaining = [n_ctrl] * len(points)

@@ -76,8 +76,15 @@ def sweep(
     set_: Annotated[list[str] | None, typer.Option(
         "--set", help="Override a field of the base config: PATH=VALUE (repeatable).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing run.")] = False,
+    dry_run: Annotated[bool, typer.Option(
+        "--dry-run", help="Validate every point and print the plan; run and write nothing.")
+    ] = False,
 ) -> None:
     """Run an experiment over many values of its fields; write sweep.csv and a figure."""
+    if dry_run:
+        _dry_run(config, set_ or [], over or [], mode=mode, samples=samples, seed=seed,
+                 metric=metric, plot=plot, out_dir=out_dir, force=force, chunk=chunk)
+        return
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -122,3 +129,32 @@ def sweep(
                   f"error in {result.run_dir}/sweep.csv)", markup=False, highlight=False,
                   soft_wrap=True)
         raise typer.Exit(1)
+
+
+def _dry_run(config, overrides, over, *, mode, samples, seed, metric, plot, out_dir, force,
+             chunk) -> None:
+    """``ffntsm sweep --dry-run``: the plan of :func:`ffntsm_cli.sweep.plan_sweep`."""
+    from ffntsm_cli.sweep import plan_sweep
+
+    try:
+        sp = plan_sweep(config, overrides, over, mode=mode, samples=samples, seed=seed,
+                        metric=metric, plot=plot, out=out_dir, force=force,
+                        chunk_size=chunk)
+    except FfntsmError as exc:
+        _fail(exc)
+    table = Table(title=f"{sp.experiment.name}: {len(sp.points)} point(s), {sp.spec.mode} "
+                        "(dry run: nothing is run or written)")
+    for head in ("axis", "values", "first", "last"):
+        table.add_column(head, justify="left" if head == "axis" else "right")
+    for k, axis in enumerate(sp.axes):
+        column = [p[k] for p in sp.points]
+        distinct = len({repr(v) for v in column})
+        table.add_row(axis.key, str(distinct), _num(column[0]) if column else "—",
+                      _num(column[-1]) if column else "—")
+    out.print(table)
+    seed_text = f", seed {sp.spec.seed}" if sp.spec.mode == "random" else ""
+    labels = ", ".join(c.label for c in sp.experiment.controllers)
+    out.print(f"{len(sp.points)} point(s){seed_text} x {len(sp.experiment.controllers)} "
+              f"controller(s) ({labels}) in {len(sp.groups)} group(s), {len(sp.tasks)} "
+              f"task(s); every point is valid; it would write {sp.run_dir}/sweep.csv",
+              highlight=False, markup=False)

@@ -72,3 +72,26 @@ def test_named_configs_examples_and_tools_exist():
     assert "configs/sip_compare.yaml" in named
     missing = sorted(p for p in named if not (ROOT / p).exists() and "x.yaml" not in p)
     assert missing == []
+
+
+def test_sweep_commands_plan_as_written(tmp_path):
+    """Every `ffntsm sweep` line of the README validates all its points (--dry-run)."""
+    import shlex
+
+    lines = []
+    for block in _blocks("bash"):
+        joined = block.replace("\\\n", " ")
+        lines += [line.split("#")[0].strip() for line in joined.splitlines()
+                  if line.strip().startswith("ffntsm sweep")]
+    assert len(lines) >= 3
+    for line in lines:
+        args = shlex.split(line)[2:]
+        args = ["configs/sip_proposed.yaml" if a == "CONFIG" else a for a in args]
+        if "--dry-run" not in args:
+            args.append("--dry-run")
+        res = subprocess.run([sys.executable, "-m", "ffntsm_cli", "sweep", *args,
+                              "--out", str(tmp_path / "s")], capture_output=True, text=True,
+                             cwd=ROOT)
+        assert res.returncode == 0, (line, res.stderr)
+        assert "every point is valid" in " ".join(res.stdout.split()), line
+        assert not (tmp_path / "s").exists()

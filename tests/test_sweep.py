@@ -29,7 +29,7 @@ from ffntsm_cli.sweep import (
     run_sweep,
 )
 
-from .conftest import SHORT, write
+from .conftest import CONFIGS, SHORT, write
 
 runner = CliRunner()
 
@@ -481,8 +481,6 @@ def test_sigint_leaves_no_sweep_directory(tmp_path):
 
 
 def test_example_config_sweeps(tmp_path):
-    from .conftest import CONFIGS
-
     cfg = CONFIGS / "sweep_gains.yaml"
     assert runner.invoke(app, ["validate", str(cfg)]).exit_code == 0
     res = run_sweep(cfg, overrides=["simulation.t_final=0.2"], out=tmp_path / "s",
@@ -502,3 +500,21 @@ def test_an_axis_path_of_the_file_that_does_not_fit_names_the_file(tmp_path):
     assert res.stderr.splitlines() == [
         f"error: {cfg}: sweep.over.controllers.5.alpha1: controllers is a list; its index must "
         "be a whole number from 0 to 1, got 5"]
+
+
+def test_dry_run_validates_every_point_and_writes_nothing(tmp_path):
+    out = tmp_path / "s"
+    res = runner.invoke(app, ["sweep", str(CONFIGS / "double_integrator.yaml"), "--out", str(out),
+                              "--over", "initial_state.x1=logspace(-3, 6, 200)",
+                              "--over", "controllers.0.alpha1=linspace(0.5, 3, 11)",
+                              "--dry-run"])
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.stdout.split())
+    assert "2200 point(s) x 1 controller(s) (proposed) in 11 group(s)" in text
+    assert f"it would write {out}/sweep.csv" in text
+    assert not out.exists()
+    bad = runner.invoke(app, ["sweep", str(CONFIGS / "double_integrator.yaml"), "--out",
+                              str(out), "--over", "controllers.0.m2=linspace(0.3, 0.9, 4)",
+                              "--dry-run"])
+    assert bad.exit_code == 1 and "must satisfy 1/2 < m2 < 1 (Theorem 2)" in bad.stderr
+    assert not out.exists()
