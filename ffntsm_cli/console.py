@@ -3,14 +3,26 @@
 from __future__ import annotations
 
 import math
+import os
 
 import typer
 from rich.console import Console
 
 from ffntsm_cli.errors import FfntsmError
 
-out = Console()
-err = Console(stderr=True)
+#: Width of the tables written to a file or a pipe (a terminal uses its own width).
+PIPE_WIDTH = 120
+
+
+def _console(**kwargs) -> Console:
+    console = Console(**kwargs)
+    if not console.is_terminal and "COLUMNS" not in os.environ:
+        console.width = PIPE_WIDTH  # not 80: keep each table row on one line
+    return console
+
+
+out = _console()
+err = _console(stderr=True)
 
 
 def fail(exc: FfntsmError) -> None:

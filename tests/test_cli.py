@@ -90,3 +90,15 @@ def test_python_m_entry_point(short_config):
     res = subprocess.run([sys.executable, "-m", "ffntsm_cli", "validate", str(short_config)],
                          capture_output=True, text=True, check=False)
     assert res.returncode == 0, res.stderr
+
+
+def test_tables_written_to_a_pipe_keep_their_rows_on_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in __import__("os").environ.items() if k != "COLUMNS"}
+    res = subprocess.run([sys.executable, "-m", "ffntsm_cli", "list"], capture_output=True,
+                         text=True, env=env)
+    assert res.returncode == 0
+    assert max(len(line) for line in res.stdout.splitlines()) > 80  # not wrapped at 80
+    assert "ffntsm_cli.report.figures:FiguresReport" in res.stdout  # a cell not cut short
