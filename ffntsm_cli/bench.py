@@ -513,8 +513,10 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
           no_run: Annotated[bool, typer.Option(
               "--no-run", help="Skip timing `ffntsm run configs/sip_compare.yaml`.")] = False,
           ) -> None:
-    """Time the engine on the paper's Simulation 2 against python-control, scipy and plain
-    Python (python-control: pip install 'ffntsm_cli\\[bench]')."""
+    """Time the engine on Simulation 2 against python-control, scipy and plain Python.
+
+    python-control comes with pip install 'ffntsm_cli\\[bench]'.
+    """
     from rich.console import Console
 
     err = Console(stderr=True)

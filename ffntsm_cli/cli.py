@@ -81,8 +81,7 @@ def validate(config: ConfigArg, set_: SetOpt = None) -> None:
 
 @app.command("list")
 def list_plugins() -> None:
-    """List the installed plants and controllers (with their parameters and defaults) and
-    the report plugins."""
+    """List the installed plants, controllers (parameters, defaults) and report plugins."""
     from ffntsm_cli import registry
 
     try:
