@@ -60,10 +60,20 @@ def run(config: ConfigArg,
     for row in result.rows:
         table.add_row(*[_num(row.get(c)) for c in cols])
     out.print(table)
+    out.print(f"wrote {result.run_dir}: {written(result.run_dir)}", highlight=False,
+              markup=False)
     for exc in result.failures.values():
         err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
     if not result.ok:
         raise typer.Exit(1)
+
+
+def written(run_dir: Path) -> str:
+    """What a run directory holds, for the line after the table: the files, then each
+    folder with its number of files (``figures/ (4)``)."""
+    entries = sorted(run_dir.iterdir(), key=lambda p: (p.is_dir(), p.name))
+    return ", ".join(f"{p.name}/ ({sum(1 for _ in p.iterdir())})" if p.is_dir() else p.name
+                     for p in entries)
 
 
 @app.command()

@@ -29,6 +29,9 @@ def test_run_writes_every_file(short_config, tmp_path):
     assert list(manifest)[-1] == "success" and manifest["success"] is True
     ts = (out / "timeseries/proposed.csv").read_text().splitlines()
     assert ts[0] == "t,x1,x2,x1d,e1,e2,s,u" and len(ts) == 1 + 251
+    assert " ".join(res.stdout.split()).endswith(
+        f"wrote {out}: config.resolved.yaml, manifest.json, metrics.csv, figures/ (4), "
+        "timeseries/ (1)")
 
 
 def test_second_run_refuses_without_force(short_config, tmp_path):
