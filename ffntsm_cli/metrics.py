@@ -63,6 +63,37 @@ def convergence_time(t, e1, threshold: float, mode: str = "first_entry") -> floa
     return float(t[j - 1] + frac * (t[j] - t[j - 1]))
 
 
+def sample_stride(dt: float, sample_step: float | None = None) -> int:
+    """How many recorded samples apart the TV/effort samples are.
+
+    Parameters
+    ----------
+    dt : float
+        Spacing of the record.
+    sample_step : float, optional
+        Spacing of the samples used; default ``dt``.
+
+    Returns
+    -------
+    int
+        ``sample_step / dt`` (1 by default).
+
+    Raises
+    ------
+    ValueError
+        When ``sample_step`` is not a whole multiple of ``dt`` (the samples would not be
+        ``sample_step`` apart).
+    """
+    if sample_step is None:
+        return 1
+    ratio = sample_step / dt
+    stride = int(round(ratio))
+    if stride < 1 or abs(ratio - stride) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"sample_step = {sample_step:g} is not a whole multiple of the "
+                         f"record's spacing {dt:g}")
+    return stride
+
+
 def sample_indices(t, dt: float, sample_step: float | None = None,
                    window: tuple[float, float] | None = None) -> np.ndarray:
     """Indices of the samples ``sample_step`` apart inside ``window`` (both ends included).
@@ -81,8 +112,13 @@ def sample_indices(t, dt: float, sample_step: float | None = None,
     Returns
     -------
     ndarray of int
+
+    Raises
+    ------
+    ValueError
+        When ``sample_step`` is not a whole multiple of ``dt`` (:func:`sample_stride`).
     """
-    stride = 1 if sample_step is None else max(1, int(round(sample_step / dt)))
+    stride = sample_stride(dt, sample_step)
     lo, hi = (t[0], t[-1]) if window is None else window
     tol = 1e-9 * dt
     idx = np.flatnonzero((t >= lo - tol) & (t <= hi + tol))
@@ -156,7 +192,8 @@ def compute_metrics(t, e1, u, dt: float, *, threshold: float, mode: str,
     t, e1, u : ndarray
         Recorded time, tracking error and input (1-D).
     dt : float
-        Spacing of the record.
+        Spacing of the record (``simulation.dt * record_every``): every metric is computed on
+        the recorded samples.
     threshold, mode : float, str
         See :func:`convergence_time`.
     sample_step, window : optional
@@ -165,11 +202,17 @@ def compute_metrics(t, e1, u, dt: float, *, threshold: float, mode: str,
     Returns
     -------
     dict of str to float
+        The keys of :data:`ffntsm_cli.simulate.Summary.METRICS`.
+
+    Raises
+    ------
+    ValueError
+        When ``sample_step`` is not a whole multiple of ``dt``.
     """
     t_conv = convergence_time(t, e1, threshold, mode)
     idx = sample_indices(t, dt, sample_step, window)
     us = np.asarray(u)[idx]
-    step = dt if sample_step is None else sample_step
+    step = dt if sample_step is None else sample_step  # sample_indices checked it
     out = {
         "convergence_time": t_conv,
         "first_entry_time": convergence_time(t, e1, threshold, "first_entry"),

@@ -89,3 +89,20 @@ def test_compute_metrics_row_has_every_column():
     assert row["convergence_time"] == pytest.approx(math.log(100) / 5, abs=1e-4)
     assert row["max_abs_u"] == pytest.approx(1.0)
     assert row["steady_max_e1"] <= 0.01
+
+
+def test_sample_step_must_be_a_whole_multiple_of_the_record_spacing():
+    """Samples 0.01 s apart cannot be read at 0.015 s or 0.001 s: the effort integral would
+    weigh each sample by the wrong step (a record 0.01 s apart with sample_step 0.001 gave an
+    l2_integral sqrt(10) too small)."""
+    t = np.arange(0, 1.0005, 0.01)
+    u = np.full(t.size, 2.0)  # u = 2 held over [0, 1]: sqrt(integral u^2) = 2
+    for bad in (0.001, 0.015):
+        with pytest.raises(ValueError, match="not a whole multiple"):
+            sample_indices(t, 0.01, bad)
+        with pytest.raises(ValueError, match="not a whole multiple"):
+            compute_metrics(t, u, u, 0.01, threshold=0.1, mode="first_entry", sample_step=bad)
+    for step in (None, 0.01, 0.02, 0.05):
+        row = compute_metrics(t, u, u, 0.01, threshold=0.1, mode="first_entry",
+                              sample_step=step)
+        assert row["effort_l2_integral"] == pytest.approx(2.0, rel=1e-12)

@@ -110,3 +110,18 @@ def test_readme_prose_numbers_come_from_results():
                    "gives 4.8893 s and the consistent reading", "4.8520 s",
                    "exceeds h = 0.1 on 95."):
         assert phrase in rep, phrase
+
+
+def test_table3_sample_step_is_the_spacing_of_the_samples_used():
+    """Without metrics.sample_step, TV and effort use every recorded sample, dt * record_every
+    apart; table3.csv names that spacing (it named dt)."""
+    from ffntsm_cli.config import load_experiment
+    from ffntsm_cli.report.paper_tables import table_rows
+
+    experiment, _ = load_experiment(CONFIGS / "sip_compare.yaml", [
+        "metrics.sample_step=null", "simulation.record_every=4"])
+    row = {"controller": "proposed", "label": "proposed", "source": "paper", "status": "ok",
+           "convergence_time": 1.0, "last_exit_time": 1.0, "t_max": 2.0, "bound_formula": "",
+           "note": "", "tv": 1.0, "effort_l2_samples": 1.0, "effort_l2_integral": 1.0}
+    _, t3 = table_rows(experiment, [row])
+    assert t3[0]["sample_step"] == pytest.approx(0.004)

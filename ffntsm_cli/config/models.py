@@ -80,8 +80,10 @@ class MetricsConfig(Strict):
     """How the metrics are defined (the paper does not say; NOTES.md).
 
     ``threshold`` is the band on ``|e1|`` for the convergence time; ``mode`` takes the first
-    entry into the band or the last exit from it. TV (41) and effort are computed on samples
-    ``sample_step`` apart (default: every step) inside ``window`` (default: the whole run).
+    entry into the band or the last exit from it. Every metric is computed on the recorded
+    samples (``dt * record_every`` apart). TV (41) and effort use samples ``sample_step`` apart
+    (default: every recorded sample; a whole multiple of ``dt * record_every``) inside
+    ``window`` (default: the whole run).
     ``effort`` names the definition that the paper tables use; both are always in metrics.csv.
     """
 
@@ -207,10 +209,14 @@ def _initial_state_problems(experiment) -> list[tuple[tuple, str]]:
 def _sampling_problems(experiment) -> list[tuple[tuple, str]]:
     problems, m, sim = [], experiment.metrics, experiment.simulation
     if m.sample_step is not None:
-        ratio = m.sample_step / sim.dt
+        # the metrics are computed on the record, whose samples are dt * record_every apart
+        spacing = sim.dt * sim.record_every
+        ratio = m.sample_step / spacing
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-            problems.append((("metrics", "sample_step"),
-                             f"must be a whole multiple of simulation.dt = {sim.dt:g}"))
+            what = (f"simulation.dt = {sim.dt:g}" if sim.record_every == 1 else
+                    f"the recorded spacing simulation.dt * simulation.record_every = "
+                    f"{spacing:g}")
+            problems.append((("metrics", "sample_step"), f"must be a whole multiple of {what}"))
     if m.window is not None and m.window[1] > sim.t_final + 1e-12:
         problems.append((("metrics", "window"),
                          f"must end at or before simulation.t_final = {sim.t_final:g}"))

@@ -39,7 +39,8 @@ def _ratio(a, b):
 def table_rows(experiment, rows):
     """The rows of Tables 2 and 3 from the metrics rows."""
     m = experiment.metrics
-    step = m.sample_step if m.sample_step is not None else experiment.simulation.dt
+    sim = experiment.simulation
+    step = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
     w0, w1 = m.window if m.window is not None else (0.0, experiment.simulation.t_final)
     effort_key = f"effort_{m.effort}"
     ref = next((r for r in rows if r["controller"] == "proposed" and r["status"] == "ok"), None)

@@ -75,7 +75,7 @@ def explanation_facts(experiment, plant, reference, disturbance, controllers, tr
     facts = []
     m = experiment.metrics
     sim = experiment.simulation
-    step = m.sample_step if m.sample_step is not None else sim.dt
+    step = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
     prop = next((c for c in controllers if c.params.type == "proposed"), None)
     if prop is not None and prop.label in trajs:
         tr = trajs[prop.label]
