@@ -38,7 +38,8 @@ class SimulationConfig(Strict):
     default); ``continuous`` re-evaluates it at every RK4 stage. ``integrator: adaptive`` takes
     error-controlled steps (:mod:`ffntsm_cli.adaptive`) with the tolerances ``rtol``, ``atol``
     and the largest step ``max_step``; ``dt`` is then the spacing of the record (and the
-    sampling period with ``control_update: sampled``). The fixed-step integrators ignore
+    sampling period with ``control_update: sampled``). ``t_final`` must be a whole number of
+    steps ``dt``. The fixed-step integrators ignore
     ``rtol``, ``atol`` and ``max_step``, and configs that do not set them resolve without them.
     """
 
@@ -68,6 +69,9 @@ class SimulationConfig(Strict):
                 f"t_final / dt = {n:g}: the horizon must hold at least {MIN_STEPS} steps")
         if n > MAX_STEPS:
             raise ValueError(f"t_final / dt = {n:g}: at most {MAX_STEPS} steps are allowed")
+        if abs(n - round(n)) > 1e-9 * n:  # the run would stop short of t_final, or pass it
+            raise ValueError(f"t_final / dt = {n:.10g}: t_final must be a whole number of "
+                             f"steps dt (the run would end at {round(n) * self.dt:g} s)")
         return self
 
     @property
