@@ -396,8 +396,14 @@ class Reference:
             ex.compile_text(x) for x in reference_texts(ex.source))
 
     def __call__(self, t):
-        """``(x1d, x1d', x1d'')`` at times ``t`` (array)."""
-        return self.value(t), self.first(t), self.second(t)
+        """``(x1d, x1d', x1d'')`` at times ``t`` (array).
+
+        Where the expression is not defined (``sqrt(t - 1)`` before ``t = 1``, ``log(t)`` at 0)
+        the values are NaN or Inf, without numpy's warnings: the simulation reports them
+        (:func:`ffntsm_cli.simulate.simulate`).
+        """
+        with np.errstate(all="ignore"):
+            return self.value(t), self.first(t), self.second(t)
 
 
 class Disturbance:

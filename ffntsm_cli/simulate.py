@@ -255,10 +255,13 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
     if integrator == "adaptive":
         from ffntsm_cli.adaptive import simulate_adaptive
 
-        return simulate_adaptive(plant, controller, reference, disturbance, x0, dt=dt,
-                                 t_final=t_final, rtol=rtol, atol=atol, max_step=max_step,
-                                 control_update=control_update, record_every=record_every,
-                                 progress=progress, record=record)
+        try:
+            return simulate_adaptive(plant, controller, reference, disturbance, x0, dt=dt,
+                                     t_final=t_final, rtol=rtol, atol=atol, max_step=max_step,
+                                     control_update=control_update, record_every=record_every,
+                                     progress=progress, record=record)
+        except SimulationError as exc:
+            raise _blamed(exc, reference, dt) from None
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; use one of {', '.join(ENGINES)}")
     scheme = scheme_code(integrator, control_update)
@@ -283,26 +286,68 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
                                                             "engine_note": note}
     # trajectory-major: each trajectory's samples together (threads write disjoint lines)
     rec = np.empty((x0.shape[0], 6, n_rec)) if record else np.zeros((1, 6, 1))
-    if module is not None:
-        from ffntsm_cli import kernels
+    try:
+        if module is not None:
+            from ffntsm_cli import kernels
 
-        out = kernels.execute(module, controller.kernel().params, plant.kernel().params, x0,
-                              ref, ref_half, dt, n, scheme, every, record, rec, threshold,
-                              selection, n_threads=threads, progress=progress)
-    else:
-        out = _run_numpy(plant, controller, disturbance, x0, ref, ref_half, dt, n, scheme,
-                         every, record, rec, threshold, selection, progress)
-    if progress is not None:
-        progress(1.0)
-    if not record:
-        step = dt * every if sample_step is None else sample_step
-        return _summary(controller.label, plant, out, threshold, step, info)
-    status = out[:, _col("status")]
-    if np.any(status != OK):
-        raise _first_error(controller.label, plant, out)
+            out = kernels.execute(module, controller.kernel().params, plant.kernel().params,
+                                  x0, ref, ref_half, dt, n, scheme, every, record, rec,
+                                  threshold, selection, n_threads=threads, progress=progress)
+        else:
+            out = _run_numpy(plant, controller, disturbance, x0, ref, ref_half, dt, n, scheme,
+                             every, record, rec, threshold, selection, progress)
+        if progress is not None:
+            progress(1.0)
+        if not record:
+            step = dt * every if sample_step is None else sample_step
+            summary = _summary(controller.label, plant, out, threshold, step, info)
+            summary.reasons = [r + _reference_blame(reference, dt, t)
+                               for r, t in zip(summary.reasons, summary.fault_time)]
+            return summary
+        status = out[:, _col("status")]
+        if np.any(status != OK):
+            raise _first_error(controller.label, plant, out)
+    except SimulationError as exc:
+        raise _blamed(exc, reference, dt) from None
     names = {name: rec[:, c, :].T for c, name in enumerate(RECORDED[1:])}
     return Trajectory(label=controller.label, t=t_rec, x1d=ref[0][::every][:n_rec].copy(),
                       dt=dt * every, info=info, **names)
+
+
+def _blamed(exc: SimulationError, reference, dt) -> SimulationError:
+    """``exc``, its reason completed by :func:`_reference_blame` when the reference is to blame."""
+    note = _reference_blame(reference, dt, exc.t)
+    return SimulationError(exc.controller, exc.t, exc.state, exc.reason + note) if note else exc
+
+
+def _reference_blame(reference, dt, t) -> str:
+    """``", because ..."`` when the reference or a derivative is not finite at ``t`` or within
+    the step before it (the fault is then the reference's, not the controller's), else ``""``.
+
+    Parameters
+    ----------
+    reference : Reference
+        ``x1d(t)`` with its derivatives; its expression is named in the note.
+    dt : float
+        Step (or spacing of the record, for the adaptive integrator).
+    t : float
+        When the fault was found (NaN for a trajectory that did not fail).
+
+    Returns
+    -------
+    str
+    """
+    if not np.isfinite(t):
+        return ""
+    times = np.maximum(t - np.array([0.0, 0.5, 1.0]) * dt, 0.0)
+    with np.errstate(all="ignore"):
+        values = [np.broadcast_to(np.asarray(v, dtype=float), times.shape)
+                  for v in reference(times)]
+    if all(np.isfinite(v).all() for v in values):
+        return ""
+    expr = getattr(getattr(reference, "expression", None), "source", None)
+    what = f"x1d(t) = {expr}" if expr else "x1d(t)"
+    return f", because the reference {what} or a derivative of it is not finite there"
 
 
 _GRIDS: dict = {}

@@ -130,3 +130,25 @@ def test_blow_up_is_named():
     with pytest.raises(SimulationError, match="blew up|NaN/Inf"):
         simulate(DI, Constant(1e300, "huge"), ZERO_REF, ZERO_D, [1.0, 0.0], dt=1e-3,
                  t_final=1.0)
+
+
+@pytest.mark.parametrize("engine", ["numpy", "kernel"])
+@pytest.mark.parametrize("text, t_fault", [("sqrt(t - 1)", 0.0), ("1/(t - 1.5)", 1.5)])
+def test_a_reference_that_is_not_finite_is_named_as_the_cause(text, t_fault, engine):
+    """Where x1d is undefined the input is NaN: the error says when, and that the reference is
+    to blame (numpy's warnings are not shown, and no other fault is blamed on it)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a RuntimeWarning from the reference would raise
+        with pytest.raises(SimulationError) as info:
+            simulate(DI, proposed(), Reference(text), ZERO_D, [1.0, 0.0], dt=1e-3,
+                     t_final=3.0, engine=engine)
+    exc = info.value
+    assert exc.controller == "proposed" and exc.t == pytest.approx(t_fault, abs=1e-12)
+    assert f"because the reference x1d(t) = {Reference(text).expression.source} or a " \
+           "derivative of it is not finite there" in str(exc)
+    with pytest.raises(SimulationError) as info:
+        simulate(DI, Constant(np.nan, "bad"), ZERO_REF, ZERO_D, [1.0, 0.0], dt=1e-3,
+                 t_final=1.0)
+    assert "reference" not in str(info.value)
