@@ -302,7 +302,7 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
             step = dt * every if sample_step is None else sample_step
             summary = _summary(controller.label, plant, out, threshold, step, info)
             summary.reasons = [r + _reference_blame(reference, dt, t)
-                               for r, t in zip(summary.reasons, summary.fault_time)]
+                               for r, t in zip(summary.reasons, summary.fault_time, strict=True)]
             return summary
         status = out[:, _col("status")]
         if np.any(status != OK):
