@@ -125,3 +125,25 @@ def test_table3_sample_step_is_the_spacing_of_the_samples_used():
            "note": "", "tv": 1.0, "effort_l2_samples": 1.0, "effort_l2_integral": 1.0}
     _, t3 = table_rows(experiment, [row])
     assert t3[0]["sample_step"] == pytest.approx(0.004)
+
+
+def test_comparative_claims_need_a_proposed_controller_and_a_peer():
+    """Without a peer "fastest" would be vacuously true, without a proposed controller false;
+    neither is a measurement, so those claims are left out."""
+    from ffntsm_cli.report.paper_tables import claims
+
+    def row(label, typ, tc, status="ok"):
+        return {"label": label, "controller": typ, "status": status, "convergence_time": tc,
+                "tv": 1.0, "_effort": 1.0, "max_abs_u": 1.0, "t_max": math.nan,
+                "bound_formula": ""}
+
+    comparative = {"fastest", "smallest_tv", "least_effort", "smallest_force"}
+    alone = {c["id"] for c in claims([row("p", "proposed", 1.3)])}
+    assert not alone & comparative and "proposed_time" in alone
+    assert not {c["id"] for c in claims([row("li", "li", 1.8)])} & comparative
+    both = {c["id"]: c["holds"] for c in claims([row("p", "proposed", 1.3),
+                                                  row("li", "li", 1.8)])}
+    assert both["fastest"] is True
+    failed = {c["id"]: c["holds"] for c in claims([row("p", "proposed", math.nan, "failed"),
+                                                    row("li", "li", 1.8)])}
+    assert failed["fastest"] is False

@@ -77,14 +77,34 @@ def _smallest(rows, key):
 
 
 def claims(rows, proposed_params=None):
-    """Each comparative claim of Section IV with our measurement and whether it holds."""
+    """Each claim of Section IV with our measurement and whether it holds.
+
+    A claim is listed only when this run can test it: the comparative ones ("the proposed
+    controller converges fastest", ...) need a proposed controller and a peer in ``rows``
+    (with one of them alone, "fastest" would be vacuously true, or false without a
+    proposed controller to be fastest); a proposed controller that failed loses them.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The metrics rows, each with ``_effort`` (the effort the tables use).
+    proposed_params : ControllerParams, optional
+        The first proposed controller's parameters (for the consistent reading of (20)).
+
+    Returns
+    -------
+    list of dict
+        ``id, claim, paper, measured, holds``.
+    """
     out = []
+    types = {r["controller"] for r in rows}
+    comparable = "proposed" in types and len(types) > 1
 
     def add(cid, claim, stated, measured, holds):
         out.append({"id": cid, "claim": claim, "paper": stated, "measured": measured,
                     "holds": bool(holds)})
 
-    for key, cid, text, stated in (
+    for key, cid, text, stated in () if not comparable else (
             ("convergence_time", "fastest", "the proposed controller converges fastest "
              "(Table 2)", "proposed 1.32 s < Li 1.79 s < Zuo 1.84 s < Polyakov 2.11 s"),
             ("tv", "smallest_tv", "the proposed controller has the smallest TV (Table 3)",
