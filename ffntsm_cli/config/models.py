@@ -68,7 +68,7 @@ class SimulationConfig(Strict):
             raise ValueError(
                 f"t_final / dt = {n:g}: the horizon must hold at least {MIN_STEPS} steps")
         if n > MAX_STEPS:
-            raise ValueError(f"t_final / dt = {n:g}: at most {MAX_STEPS} steps are allowed")
+            raise ValueError(f"t_final / dt = {n:.10g}: at most {MAX_STEPS} steps are allowed")
         if abs(n - round(n)) > 1e-9 * n:  # the run would stop short of t_final, or pass it
             raise ValueError(f"t_final / dt = {n:.10g}: t_final must be a whole number of "
                              f"steps dt (the run would end at {round(n) * self.dt:g} s)")
