@@ -228,7 +228,8 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
         Summary mode: band of the convergence times on ``|e1|``.
     sample_step, window : optional
         Summary mode: the samples TV and effort are computed on
-        (:func:`ffntsm_cli.metrics.sample_indices`).
+        (:func:`ffntsm_cli.metrics.sample_indices`); ``sample_step`` is a whole multiple of
+        the recorded spacing ``dt * record_every`` (its default).
     engine : {"auto", "kernel", "numpy"}
         ``auto``: the compiled kernel when every piece has one, numba is installed and the run
         is not tiny (:data:`KERNEL_MIN_WORK`), else the numpy loop; ``kernel``: the kernel or
@@ -246,7 +247,11 @@ def simulate(plant, controller, reference, disturbance, x0, *, dt: float, t_fina
     ------
     SimulationError
         With a record: on NaN/Inf, blow-up, leaving the valid region or ``|b| < B_MIN``, at the
-        earliest fault of the batch.
+        earliest fault of the batch (a reference that is not finite there is named as the
+        cause).
+    ValueError
+        A bad ``x0`` shape, ``engine``, or a ``sample_step`` that is not a whole multiple of
+        ``dt * record_every``.
     """
     # (integrators other than the fixed-step ones dispatch here)
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
