@@ -39,7 +39,8 @@ def _ratio(a, b):
 def table_rows(experiment, rows):
     """The rows of Tables 2 and 3 from the metrics rows."""
     m = experiment.metrics
-    step = m.sample_step if m.sample_step is not None else experiment.simulation.dt
+    sim = experiment.simulation
+    step = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
     w0, w1 = m.window if m.window is not None else (0.0, experiment.simulation.t_final)
     effort_key = f"effort_{m.effort}"
     ref = next((r for r in rows if r["controller"] == "proposed" and r["status"] == "ok"), None)
@@ -76,14 +77,34 @@ def _smallest(rows, key):
 
 
 def claims(rows, proposed_params=None):
-    """Each comparative claim of Section IV with our measurement and whether it holds."""
+    """Each claim of Section IV with our measurement and whether it holds.
+
+    A claim is listed only when this run can test it: the comparative ones ("the proposed
+    controller converges fastest", ...) need a proposed controller and a peer in ``rows``
+    (with one of them alone, "fastest" would be vacuously true, or false without a
+    proposed controller to be fastest); a proposed controller that failed loses them.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The metrics rows, each with ``_effort`` (the effort the tables use).
+    proposed_params : ControllerParams, optional
+        The first proposed controller's parameters (for the consistent reading of (20)).
+
+    Returns
+    -------
+    list of dict
+        ``id, claim, paper, measured, holds``.
+    """
     out = []
+    types = {r["controller"] for r in rows}
+    comparable = "proposed" in types and len(types) > 1
 
     def add(cid, claim, stated, measured, holds):
         out.append({"id": cid, "claim": claim, "paper": stated, "measured": measured,
                     "holds": bool(holds)})
 
-    for key, cid, text, stated in (
+    for key, cid, text, stated in () if not comparable else (
             ("convergence_time", "fastest", "the proposed controller converges fastest "
              "(Table 2)", "proposed 1.32 s < Li 1.79 s < Zuo 1.84 s < Polyakov 2.11 s"),
             ("tv", "smallest_tv", "the proposed controller has the smallest TV (Table 3)",
