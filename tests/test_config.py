@@ -145,3 +145,9 @@ def test_cross_field_checks_skip_the_fields_that_are_invalid(tmp_path):
     assert not any("sample_step" in line or "window" in line for line in lines)
     assert any("simulation.dt = -1" in line for line in lines)
     assert any("initial_state.x1 = 2.0" in line for line in lines)
+
+
+def test_section_check_broken_by_an_override_names_the_override(tmp_path):
+    lines = _err(tmp_path, SHORT, ["simulation.t_final=0.01"])
+    assert lines[0].endswith("x.yaml:9:13 (with --set simulation.t_final=0.01) simulation: "
+                             "t_final / dt = 5: the horizon must hold at least 10 steps")

@@ -86,17 +86,19 @@ class Source:
         """``file:line:col`` of ``path`` (or of its nearest ancestor), or the command line
         (an override of ``path``, of an ancestor, or below it when the file has no such
         field)."""
+        below = [item for p, item in self.overrides.items()
+                 if len(p) > len(path) and p[:len(path)] == tuple(path)]
         for n in range(len(path), -1, -1):
             if path[:n] in self.overrides:
                 return f"command line --set {self.overrides[path[:n]]}:"
             if path[:n] in self.positions:
-                if n < len(path):  # not in the file: an override may have created it
-                    below = [item for p, item in self.overrides.items()
-                             if p[:len(path)] == tuple(path)]
-                    if below:
-                        return f"command line --set {below[0]}:"
+                if n < len(path) and below:  # not in the file: an override created it
+                    return f"command line --set {below[0]}:"
                 line, col = self.positions[path[:n]]
-                return f"{self.name}:{line}:{col}"
+                where = f"{self.name}:{line}:{col}"
+                if below:  # a check of the whole section, which an override changed
+                    where += f" (with --set {', --set '.join(below)})"
+                return where
         return self.name
 
 
