@@ -25,11 +25,22 @@ from __future__ import annotations
 import importlib.util
 import os
 
+import numpy as np
+
 #: numba options of every compiled function: numpy's IEEE semantics (``1/0 = inf``, no
 #: ``ZeroDivisionError``), as on the numpy path; faults are then found by the engine's checks.
 JIT_OPTIONS = {"error_model": "numpy"}
 
 _REGISTRY: list[tuple[object, object]] = []
+
+
+def parameter_vector(values) -> np.ndarray:
+    """A law's or plant's parameter vector as the compiled functions take it: float64, 1-D,
+    read-only (a plugin's ``law_params()`` / ``kernel_params()`` made safe to share)."""
+    v = np.asarray(values, dtype=np.float64)
+    v.setflags(write=False)
+    return v
+
 _REGISTERED: set[int] = set()
 
 

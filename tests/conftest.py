@@ -30,6 +30,14 @@ def short_config(tmp_path) -> Path:
     return p
 
 
+def observed_orders(errors):
+    """Convergence orders ``log2(e_k / e_{k+1})`` of errors at steps halved each time."""
+    import numpy as np
+
+    e = np.asarray(errors, dtype=float)
+    return np.log2(e[:-1] / e[1:])
+
+
 def write(tmp_path: Path, text: str, name: str = "x.yaml") -> Path:
     """Write a config text and return its path."""
     p = tmp_path / name

@@ -22,6 +22,8 @@ from ffntsm_cli.registry import config_model
 from ffntsm_cli.signals import Disturbance, Reference
 from ffntsm_cli.simulate import simulate
 
+from .conftest import observed_orders
+
 DI = DoubleIntegrator(DoubleIntegratorParams())
 ZERO_REF, ZERO_D = Reference("0"), Disturbance("0")
 D = Disturbance("0.5*sin(2*t)")
@@ -118,7 +120,7 @@ def test_order_of_each_scheme_on_fixed_steps(method, order):
                                 method=method, grid=(2.0, 2))
         assert res.steps[0] == round(2.0 / h)
         errs.append(abs(rec["x1"][-1, 0] - exact(1.0, 1.0, x0[:, 0], 2.0)[0]))
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    orders = observed_orders(errs)
     assert np.all(np.abs(orders - order) < 0.35), orders
 
 

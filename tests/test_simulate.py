@@ -13,6 +13,8 @@ from ffntsm_cli.registry import config_model
 from ffntsm_cli.signals import Disturbance, Reference
 from ffntsm_cli.simulate import simulate
 
+from .conftest import observed_orders
+
 
 class Linear:
     """u = -x1 - x2 on the double integrator: x'' = -x - x', a smooth test problem."""
@@ -50,13 +52,13 @@ def _error(dt, integrator):
 
 def test_rk4_is_fourth_order():
     errs = [_error(dt, "rk4") for dt in (0.1, 0.05, 0.025)]
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    orders = observed_orders(errs)
     assert np.all(np.abs(orders - 4.0) < 0.15), orders
 
 
 def test_euler_is_first_order():
     errs = [_error(dt, "euler") for dt in (0.01, 0.005, 0.0025)]
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    orders = observed_orders(errs)
     assert np.all(np.abs(orders - 1.0) < 0.05), orders
 
 

@@ -23,6 +23,8 @@ from ffntsm_cli.registry import config_model
 from ffntsm_cli.signals import Disturbance, Reference
 from ffntsm_cli.simulate import simulate
 
+from .conftest import observed_orders
+
 ZERO_REF, ZERO_D = Reference("0"), Disturbance("0")
 
 
@@ -215,13 +217,13 @@ def _final_error(dt, integrator, control_update="sampled"):
 
 def test_first_order_rk4_is_fourth_order():
     errs = [_final_error(dt, "rk4", "continuous") for dt in (0.04, 0.02, 0.01)]
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    orders = observed_orders(errs)
     assert np.all(np.abs(orders - 4.0) < 0.15), orders
 
 
 def test_first_order_euler_is_first_order():
     errs = [_final_error(dt, "euler") for dt in (0.01, 0.005, 0.0025)]
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    orders = observed_orders(errs)
     assert np.all(np.abs(orders - 1.0) < 0.05), orders
 
 

@@ -25,6 +25,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
+from ffntsm_cli.jit import parameter_vector
 from ffntsm_cli.params import Strict
 
 Source = Literal["paper", "reconstructed", "user"]
@@ -121,9 +122,7 @@ class Controller:
 
     @cached_property
     def _law_params(self) -> np.ndarray:
-        v = np.asarray(self.law_params(), dtype=np.float64)
-        v.setflags(write=False)
-        return v
+        return parameter_vector(self.law_params())
 
     def kernel(self) -> ControllerKernel | None:
         """The law and its parameter vector for the compiled engine, or None (numpy path)."""

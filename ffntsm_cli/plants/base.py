@@ -9,7 +9,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ffntsm_cli.jit import jitable
+from ffntsm_cli.jit import jitable, parameter_vector
 from ffntsm_cli.params import Strict
 
 
@@ -92,9 +92,7 @@ class Plant:
 
     @cached_property
     def _kernel_params(self) -> np.ndarray:
-        v = np.asarray(self.kernel_params(), dtype=np.float64)
-        v.setflags(write=False)
-        return v
+        return parameter_vector(self.kernel_params())
 
     def kernel(self) -> PlantKernel | None:
         """The pure terms for the compiled engine, or None (numpy path).
