@@ -317,16 +317,24 @@ def printed_cache_path(expression: Expression, var: str, orders: tuple[int, ...]
     """
     from ffntsm_cli.cache import cache_dir
 
+    h = hashlib.sha256(json.dumps([expression.source, expression.variables, var, list(orders),
+                                   _printer_digest()]).encode())
+    folder = cache_dir() / "expressions"
+    folder.mkdir(exist_ok=True)
+    return folder / f"{h.hexdigest()[:32]}.json"
+
+
+@functools.cache
+def _printer_digest() -> str:
+    """What the printed texts depend on besides the expression: sympy's version and this
+    module's source (read once per process)."""
     try:
         sympy_version = importlib.metadata.version("sympy")
     except importlib.metadata.PackageNotFoundError:  # pragma: no cover - a dependency
         sympy_version = "?"
-    h = hashlib.sha256(json.dumps([expression.source, expression.variables, var, list(orders),
-                                   sympy_version]).encode())
+    h = hashlib.sha256(sympy_version.encode())
     h.update(Path(__file__).read_bytes())
-    folder = cache_dir() / "expressions"
-    folder.mkdir(exist_ok=True)
-    return folder / f"{h.hexdigest()[:32]}.json"
+    return h.hexdigest()
 
 
 def kernel_expression(text: str, variables: tuple[str, ...]) -> str | None:
