@@ -212,11 +212,9 @@ def switching(s, lam, mode: str):
     -------
     float or ndarray
     """
-    if mode == "sign":
-        return np.sign(s)
-    if mode == "smooth":
-        return smooth_sign(s, lam)
-    raise ValueError(f"unknown switching mode {mode!r}; use 'smooth' or 'sign'")
+    if mode not in ("smooth", "sign"):
+        raise ValueError(f"unknown switching mode {mode!r}; use 'smooth' or 'sign'")
+    return switch(s, lam, mode == "sign")
 
 
 def _full_like_scalar(x, v):

@@ -138,11 +138,9 @@ def drive(law, terms, valid, dist, point_at, first_order, p, q, x0, i0, i1, r, d
                         _stop(fault, ABORTED, k * dt, y1, y2)
                         break
                 t = k * dt
-                u, s, f, b, v = point(law, terms, p, q, first_order, t, y1, y2, r[k], dr[k],
-                                      ddr[k])
-                if np.abs(b) < B_MIN:
-                    _stop(fault, GAIN_VANISHED, t, y1, v)
-                    fault[4] = b
+                u, s, f, b, v = kernel_point(law, terms, p, q, first_order, t, y1, y2, r[k],
+                                             dr[k], ddr[k], fault)
+                if fault[0] != OK:  # the input gain vanished
                     break
                 g1, g2 = derivative(dist, first_order, t, y1, y2, f, b, u)
                 code = fault_code(y1, g1, u, valid(q, y1, g1))

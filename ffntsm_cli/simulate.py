@@ -385,12 +385,8 @@ def _work(n_traj: int, n: int) -> float:
 
 def _kernel_for(plant, controller, disturbance, n_traj, n, engine):
     """The kernel module for this run, or ``(None, why not)``."""
-    from ffntsm_cli import jit
-
     if engine == "auto" and _work(n_traj, n) < KERNEL_MIN_WORK:
         return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
-    if not jit.numba_available():
-        return None, "numba is not installed (or FFNTSM_ENGINE=numpy)"
     ck = controller.kernel() if hasattr(controller, "kernel") else None
     pk = plant.kernel() if hasattr(plant, "kernel") else None
     src = disturbance.kernel_source() if hasattr(disturbance, "kernel_source") else None

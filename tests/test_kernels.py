@@ -142,8 +142,9 @@ def test_first_order_plant_kernel_matches_numpy():
     x0 = np.array([[1.0, 0.0], [-2.5, 0.0]])
     a = simulate(plant, ctrl, ZERO_REF, ZERO_D, x0, dt=1e-3, t_final=3.0, engine="kernel")
     b = simulate(plant, ctrl, ZERO_REF, ZERO_D, x0, dt=1e-3, t_final=3.0, engine="numpy")
-    for name in ("x1", "x2", "e1", "e2", "s", "u"):
-        assert np.allclose(a.column(name, 1), b.column(name, 1), rtol=RTOL, atol=1e-15)
+    for i in range(len(x0)):
+        for name in ("x1", "x2", "e1", "e2", "s", "u"):
+            assert np.allclose(a.column(name, i), b.column(name, i), rtol=RTOL, atol=1e-15)
 
 
 def _assert_summary_is_metrics_of_record(summ, full, opts):

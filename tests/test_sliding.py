@@ -66,20 +66,15 @@ def test_rate_is_eq8():
 
 
 def test_exponent_convention_cannot_change_the_rate_at_one():
-    """|z|^k = 1 for every k, so inner and midpoint exponents give the same rate at |z| = 1.
-
-    Elsewhere ``midpoint`` evaluates the printed formula ``(m+1)/2 +- (m-1)/2``, whose rounding
-    can differ from ``1`` / ``m2`` by an ulp: the trajectories agree to 1e-15, the first step
-    exactly.
-    """
+    """|z|^k = 1 for every k, so inner and midpoint exponents give the same rate at |z| = 1,
+    and away from it both conventions use the same exponents: the runs are bit-identical."""
     z = np.array([-1.0, 1.0])
     a = sliding(exponent_at_one="inner").rate(0.0, z)[0]
     b = sliding(exponent_at_one="midpoint").rate(0.0, z)[0]
     assert np.array_equal(a, b) and np.array_equal(a, [2.0, -2.0])
     runs = [simulate(sliding(exponent_at_one=c), open_loop(), ZERO_REF, ZERO_D, [1.0, 0.0],
                      dt=1e-2, t_final=1.0) for c in ("inner", "midpoint")]
-    assert np.array_equal(runs[0].x1[:2], runs[1].x1[:2])
-    assert np.max(np.abs(runs[0].x1 - runs[1].x1)) < 1e-15
+    assert np.array_equal(runs[0].x1, runs[1].x1)
 
 
 @pytest.mark.parametrize("field,value,text", [

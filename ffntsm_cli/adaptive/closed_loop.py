@@ -13,15 +13,16 @@ import numpy as np
 from ffntsm_cli.adaptive.schemes import _FD
 from ffntsm_cli.controllers.base import ControlInput
 from ffntsm_cli.simulate import B_MIN, BLOWUP
+from ffntsm_cli.steps import BLOWN_UP, LEFT_REGION, NAN_INPUT, NAN_STATE, fault_reason
 
 #: Per-trajectory outcomes: ``settled`` (entered the band), ``horizon`` (reached the end of the
 #: horizon without entering it, or without a band) and the failures.
 SETTLED, HORIZON = "settled", "horizon"
+#: The failures shared with the fixed-step engines, by their fault codes there (one wording).
+ENGINE_CODES = {"nonfinite": NAN_STATE, "input": NAN_INPUT, "blowup": BLOWN_UP,
+                "region": LEFT_REGION}
 FAILURES = {
-    "nonfinite": "state became NaN/Inf",
-    "input": "non-finite control input (NaN/Inf) at a sample instant",
-    "blowup": f"state blew up (|x| > {BLOWUP:g})",
-    "region": "state left the valid region",
+    **{key: fault_reason(code, "of the plant") for key, code in ENGINE_CODES.items()},
     "gain": f"input gain b vanished (|b| < {B_MIN:g})",
     "underflow": "unstable or non-finite step: step-size underflow",
     "budget": "step budget exhausted",
@@ -238,6 +239,13 @@ class ClosedLoop:
         """Tracking errors ``(e1, e2)`` (``e2`` is None for a first-order plant)."""
         r, dr, _ = self.reference(t)
         return y[0] - r, (None if self.first_order else y[1] - dr)
+
+    def failure(self, key: str) -> str:
+        """The message of a failure key of :data:`FAILURES`, worded as the fixed-step engines
+        word it (the valid region named as the plant names it)."""
+        if key in ENGINE_CODES:
+            return fault_reason(ENGINE_CODES[key], self.plant.valid_region)
+        return FAILURES[key]
 
     def fault(self, y, t=None):
         """Per trajectory, the key of :data:`FAILURES` for a faulty accepted state, else ''."""

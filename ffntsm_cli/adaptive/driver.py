@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffntsm_cli.adaptive.closed_loop import FAILURES, SETTLED, Band, BatchResult, ClosedLoop
+from ffntsm_cli.adaptive.closed_loop import SETTLED, Band, BatchResult, ClosedLoop
 from ffntsm_cli.adaptive.schemes import _rate
 from ffntsm_cli.adaptive.stepper import _Active, _advance, _initial_step, _Options, _Outcome, _store
 from ffntsm_cli.errors import FfntsmError, SimulationError
@@ -195,7 +195,7 @@ def simulate_adaptive(plant, controller, reference, disturbance, x0, *, dt: floa
         i = int(failed[np.argmin(res.t_end[failed])])
         where = f" (trajectory {i})" if y0.shape[1] > 1 else ""
         raise SimulationError(label, res.t_end[i], tuple(res.x_end[i]),
-                              FAILURES[res.status[i]] + where)
+                              loop.failure(res.status[i]) + where)
     t_rec = rec.pop("t")
     return Trajectory(label=label, t=t_rec, x1d=np.asarray(reference(t_rec)[0], dtype=float),
                       dt=dt * record_every,

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffntsm_cli.adaptive.closed_loop import FAILURES, HORIZON, SETTLED, Band, BatchResult
+from ffntsm_cli.adaptive.closed_loop import HORIZON, SETTLED, Band, BatchResult
 from ffntsm_cli.adaptive.schemes import _dense, _dp5, _norm, _rate, _ros3, _size
 
 #: Chattering: a decaying count of the sign changes of ``s`` at accepted steps (each step
@@ -129,7 +129,7 @@ class _Outcome:
     def result(self) -> BatchResult:
         reason = [""] * self.status.size
         for i in np.flatnonzero(~np.isin(self.status, (SETTLED, HORIZON))):
-            reason[i] = f"{FAILURES[self.status[i]]} at t = {self.t_end[i]:.6g} s"
+            reason[i] = f"{self.loop.failure(self.status[i])} at t = {self.t_end[i]:.6g} s"
         return BatchResult(status=self.status, reason=reason, t_settle=self.t_settle,
                            t_end=self.t_end, x_end=self.x_end.T.copy(), steps=self.steps,
                            rejected=self.rejected, sliding_steps=self.sliding_steps,

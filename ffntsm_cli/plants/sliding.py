@@ -63,10 +63,6 @@ class SlidingDynamics(Plant):
         p = self.params
         return [p.l1, p.l2, p.m1, p.m2, float(p.exponent_at_one == "midpoint")]
 
-    def rate(self, t, x1):
-        """Eq. (6): ``f = -l1 sig^{k1}(z) - l2 sig^{k2}(z)``, ``b = 1``."""
-        return sliding_terms(self._kernel_params, t, x1, x1)
-
     def bound(self):
         """Theorem 1, eq. (7), for these parameters (a :class:`ffntsm_cli.bounds.Bound`)."""
         from ffntsm_cli.bounds import theorem1_bound
