@@ -222,7 +222,7 @@ def time_run(config: Path, cache: Path, out: Path) -> float:
 
 
 #: ``ffntsm sweep`` over a 100 x 100 grid of initial states of Simulation 2, 10 s at 1 ms.
-SWEEP_ARGS = ["--over", "initial_state.x1=linspace(-1.2, 1.2, 100)",
+SWEEP_ARGS = ["--workers", "2", "--over", "initial_state.x1=linspace(-1.2, 1.2, 100)",
               "--over", "initial_state.x2=linspace(-1, 1, 100)",
               "--set", "simulation.dt=0.001", "--set", "simulation.t_final=10", "--no-plot",
               "--force"]
@@ -265,14 +265,17 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
         return simulate(plant, ctrl, ref, dist, x0, **kw)
 
     # -- compile or load ------------------------------------------------------------------
-    before = set(kernels._LOADED)
+    loaded = len(kernels._LOADED)
     t0 = time.perf_counter()
+    ck, pk = ctrl.kernel(), plant.kernel()
+    module, why = kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, dist.kernel_source(),
+                               ck.params, pk.params)
+    if module is None:
+        raise RuntimeError(f"the bench times the compiled engine, which is unavailable: {why}")
     sim(X0, t_final=1000 * z.dt, engine="kernel", record=False)
     first = time.perf_counter() - t0
-    new = [k for k in kernels._LOADED if k not in before]  # the module this call loaded
-    module = kernels._LOADED[new[0]] if new else None
-    hits = sum(module.drive.stats.cache_hits.values()) if module is not None else 0
-    compile_note = ("already loaded in this process" if module is None
+    hits = sum(module.drive.stats.cache_hits.values())
+    compile_note = ("already loaded in this process" if len(kernels._LOADED) == loaded
                     else "loaded from cache" if hits else "compiled (cold)")
     log(f"kernel: {compile_note} in {first:.2f} s (numba import included)")
 
