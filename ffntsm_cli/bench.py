@@ -520,16 +520,12 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
 
     python-control comes with pip install 'ffntsm_cli\\[bench]'.
     """
-    from rich.console import Console
+    from ffntsm_cli.console import err, make_console
 
-    err = Console(stderr=True)
-    console = Console()
-    if not console.is_terminal:  # a file or a pipe: keep the tables' rows on one line
-        console = Console(width=150)
     result = run_bench(Sizes.quick() if quick else Sizes(), control=not no_control,
                        scipy=not no_scipy, sweep=not no_sweep, run_command=not no_run,
                        log=lambda m: err.print(m, highlight=False))
-    render(result, console)
+    render(result, make_console(pipe_width=150))  # the speed table is wider than 120
 
 
 def main() -> None:

@@ -25,15 +25,12 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from ffntsm_cli import bounds as B
+from ffntsm_cli.console import fail, out
 from ffntsm_cli.errors import FfntsmError
 from ffntsm_cli.params import parse_number
-
-out = Console()
-err = Console(stderr=True)
 
 #: Section IV's parameters, as the options' defaults (strings: fractions are allowed).
 DEFAULTS = {"alpha1": "1", "beta1": "1", "alpha2": "1", "beta2": "1",
@@ -540,13 +537,6 @@ def bound(
             derived = {k for k in ("l1", "l2", *LEMMA2_DEFAULTS) if given.get(k) is None}
             _bounds_mode(params, [key] if key else list(SPECS), as_json, derived)
     except FfntsmError as exc:
-        _fail(exc.lines)
+        fail(exc)
     except (ValueError, RuntimeError, OSError) as exc:
-        _fail([str(exc)])
-
-
-def _fail(lines: list[str]) -> None:
-    for i, line in enumerate(lines):
-        err.print(("error: " if i == 0 else "  ") + line, markup=False, highlight=False,
-                  soft_wrap=True)
-    raise typer.Exit(1)
+        fail(FfntsmError(str(exc)))

@@ -14,15 +14,17 @@ from ffntsm_cli.errors import FfntsmError
 PIPE_WIDTH = 120
 
 
-def _console(**kwargs) -> Console:
+def make_console(pipe_width: int = PIPE_WIDTH, **kwargs) -> Console:
+    """A rich Console that is ``pipe_width`` columns wide when it writes to a file or a pipe
+    (rich would use 80 and cut table cells short); a terminal keeps its own width."""
     console = Console(**kwargs)
     if not console.is_terminal and "COLUMNS" not in os.environ:
-        console.width = PIPE_WIDTH  # not 80: keep each table row on one line
+        console.width = pipe_width
     return console
 
 
-out = _console()
-err = _console(stderr=True)
+out = make_console()
+err = make_console(stderr=True)
 
 
 def fail(exc: FfntsmError) -> None:
