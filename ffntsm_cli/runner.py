@@ -89,11 +89,8 @@ def simulate_all(experiment, plant, reference, disturbance, controllers, progres
         start = time.perf_counter()
         cb = (lambda frac, lab=ctrl.label: progress(lab, frac)) if progress else None
         try:
-            trajs[ctrl.label] = simulate(
-                plant, ctrl, reference, disturbance, x0, dt=sim.dt, t_final=sim.t_final,
-                integrator=sim.integrator, control_update=sim.control_update,
-                record_every=sim.record_every, progress=cb, rtol=sim.rtol, atol=sim.atol,
-                max_step=sim.max_step)
+            trajs[ctrl.label] = simulate(plant, ctrl, reference, disturbance, x0,
+                                         progress=cb, **sim.simulate_kwargs())
         except SimulationError as exc:
             failures[ctrl.label] = exc
         timings[ctrl.label] = round(time.perf_counter() - start, 3)

@@ -678,10 +678,7 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0) -> lis
 
     def run(states, **kw):
         return simulate(plant, controller, reference, disturbance,
-                        np.asarray(states, dtype=float), dt=sim.dt, t_final=sim.t_final,
-                        integrator=sim.integrator, control_update=sim.control_update,
-                        record_every=sim.record_every, rtol=sim.rtol, atol=sim.atol,
-                        max_step=sim.max_step, **kw)
+                        np.asarray(states, dtype=float), **sim.simulate_kwargs(), **kw)
 
     if sim.integrator == "adaptive":
         def recorded(states):

@@ -151,3 +151,14 @@ def test_section_check_broken_by_an_override_names_the_override(tmp_path):
     lines = _err(tmp_path, SHORT, ["simulation.t_final=0.01"])
     assert lines[0].endswith("x.yaml:9:13 (with --set simulation.t_final=0.01) simulation: "
                              "t_final / dt = 5: the horizon must hold at least 10 steps")
+
+
+def test_cases_do_not_combine_with_the_reports_that_resimulate_the_plant(tmp_path):
+    text = SHORT + "cases:\n  - {label: heavy, plant: {m: 0.5}}\npaper: simulation2\n"
+    lines = _err(tmp_path, text)
+    assert lines[0].endswith("paper = 'simulation2': paper: simulation2 does not combine with "
+                             "cases: the comparison is on the paper's plant")
+    text = SHORT + ("cases:\n  - {label: heavy, plant: {m: 0.5}}\n"
+                    "evidence: {n: 10, r_min: 0.01, r_max: 1, seed: 1}\n")
+    lines = _err(tmp_path, text)
+    assert "evidence: the fixed-time evidence does not combine with cases" in lines[0]

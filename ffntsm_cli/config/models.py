@@ -79,6 +79,12 @@ class SimulationConfig(Strict):
         """Number of integration steps."""
         return int(round(self.t_final / self.dt))
 
+    def simulate_kwargs(self) -> dict:
+        """These settings as the keyword arguments of :func:`ffntsm_cli.simulate.simulate`."""
+        return {"dt": self.dt, "t_final": self.t_final, "integrator": self.integrator,
+                "control_update": self.control_update, "record_every": self.record_every,
+                "rtol": self.rtol, "atol": self.atol, "max_step": self.max_step}
+
 
 class MetricsConfig(Strict):
     """How the metrics are defined (the paper does not say; NOTES.md).
@@ -192,6 +198,13 @@ def _case_problems(experiment) -> list[tuple[tuple, str]]:
                                            experiment.initial_state.x2)
         if msg:
             problems.append((("cases", i, "plant"), msg))
+    if experiment.cases:  # these reports re-simulate on the top-level plant only
+        if experiment.evidence is not None:
+            problems.append((("evidence",), "the fixed-time evidence does not combine with "
+                                           "cases: run one experiment per plant"))
+        if experiment.paper == "simulation2":
+            problems.append((("paper",), "paper: simulation2 does not combine with cases: "
+                                        "the comparison is on the paper's plant"))
     if experiment.paper == "simulation1":
         if experiment.plant.type != "sliding_dynamics":
             problems.append((("plant", "type"),
@@ -245,7 +258,7 @@ def label_problems(labels: list) -> list[tuple[tuple, str]]:
 CROSS_CHECKS = (
     (("plant", "initial_state"), _initial_state_problems),
     (("metrics", "simulation"), _sampling_problems),
-    (("cases", "plant", "initial_state", "paper", "controllers"), _case_problems),
+    (("cases", "plant", "initial_state", "paper", "controllers", "evidence"), _case_problems),
 )
 
 
