@@ -1097,7 +1097,7 @@ def design_gains(
         return value
 
     step = 1.0
-    for _ in range(12):  # |ln c| up to 4095: far beyond any finite bound's useful range
+    while True:  # doubling steps reach u_max or u_min (|u| < ~1500) within a dozen rounds
         if f0 > 0.0:  # bound too long: increase the gains
             hi = min(lo + step, u_max)
             if g(hi) < 0.0:
@@ -1113,8 +1113,6 @@ def design_gains(
                 raise beyond(u_min)
             hi = lo
         step *= 2.0
-    else:
-        raise RuntimeError(f"design_gains: no bracket found for target {target!r} s")
     from scipy import optimize
 
     u = optimize.brentq(f, lo, hi, xtol=tol, rtol=4.0 * np.finfo(float).eps, maxiter=500)

@@ -223,6 +223,13 @@ def _initial_state_problems(experiment) -> list[tuple[tuple, str]]:
     return [(("initial_state", "x1"), msg)] if msg else []
 
 
+def sample_spacing(experiment) -> float:
+    """The spacing of the samples TV and effort are computed on: ``metrics.sample_step``, or
+    every recorded sample (``dt * record_every``)."""
+    m, sim = experiment.metrics, experiment.simulation
+    return m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
+
+
 def _sampling_problems(experiment) -> list[tuple[tuple, str]]:
     problems, m, sim = [], experiment.metrics, experiment.simulation
     if m.sample_step is not None:

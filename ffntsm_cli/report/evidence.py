@@ -42,7 +42,7 @@ from ffntsm_cli.adaptive import HORIZON, SETTLED, Band, BatchResult, settling_ba
 from ffntsm_cli.errors import SimulationError
 from ffntsm_cli.report.base import Report, RunOutputs
 from ffntsm_cli.report.figures import save
-from ffntsm_cli.report.tables import fmt, write_csv
+from ffntsm_cli.report.tables import fmt, md_table, write_csv
 from ffntsm_cli.simulate import simulate
 
 TABLE = "evidence.csv"
@@ -277,12 +277,11 @@ def settling_figure(r, evidence, t_max):
 # -- the report ------------------------------------------------------------------------------
 
 def _md_table(columns, rows) -> list[str]:
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for row in rows:
-        cells = [fmt(round(v, 4) if isinstance(v, float) and math.isfinite(v) else v)
-                 for v in (row[c] for c in columns)]
-        lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
-    return lines
+    def cell(v):
+        return fmt(round(v, 4) if isinstance(v, float) and math.isfinite(v) else v)
+
+    return md_table(columns, [[cell(row[c]).replace("|", "/") for c in columns]
+                              for row in rows])
 
 
 def report_text(experiment, rows, fixed) -> str:

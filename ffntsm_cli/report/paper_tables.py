@@ -11,6 +11,7 @@ import math
 
 from ffntsm_cli import paper
 from ffntsm_cli.bounds import theorem2_tmax
+from ffntsm_cli.config.models import sample_spacing
 
 TABLE2_COLUMNS = ["controller", "label", "type", "source", "convergence_time",
                   "paper_convergence_time", "difference", "last_exit_time", "t_max", "paper_bound",
@@ -39,8 +40,7 @@ def _ratio(a, b):
 def table_rows(experiment, rows):
     """The rows of Tables 2 and 3 from the metrics rows."""
     m = experiment.metrics
-    sim = experiment.simulation
-    step = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
+    step = sample_spacing(experiment)
     w0, w1 = m.window if m.window is not None else (0.0, experiment.simulation.t_final)
     effort_key = f"effort_{m.effort}"
     ref = next((r for r in rows if r["controller"] == "proposed" and r["status"] == "ok"), None)

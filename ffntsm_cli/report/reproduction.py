@@ -8,6 +8,8 @@ import math
 
 from ffntsm_cli import analysis, paper
 from ffntsm_cli.bounds import theorem2_tmax
+from ffntsm_cli.config.models import sample_spacing
+from ffntsm_cli.report.tables import md_table
 
 
 def _md_num(v, digits=4):
@@ -19,9 +21,7 @@ def _md_num(v, digits=4):
 
 
 def _md_table(columns, rows):
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
+    return "\n".join(md_table(columns, rows))
 
 
 def reproduction_markdown(experiment, t2, t3, claim_rows, facts) -> str:
@@ -75,7 +75,7 @@ def explanation_facts(experiment, plant, reference, disturbance, controllers, tr
     facts = []
     m = experiment.metrics
     sim = experiment.simulation
-    step = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
+    step = sample_spacing(experiment)
     prop = next((c for c in controllers if c.params.type == "proposed"), None)
     if prop is not None and prop.label in trajs:
         tr = trajs[prop.label]

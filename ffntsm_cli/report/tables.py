@@ -53,3 +53,10 @@ def write_timeseries(path: Path, traj, i: int = 0) -> None:
     lines = [",".join(cols)] + [",".join(map(repr, row)) for row in data.tolist()]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
+
+
+def md_table(columns: list[str], rows: list[list[str]]) -> list[str]:
+    """The lines of a Markdown table: a header of ``columns`` and one line per row of
+    already formatted cells."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    return lines + ["| " + " | ".join(cells) + " |" for cells in rows]
