@@ -6,6 +6,7 @@ drift from the code.
 """
 
 import math
+import re
 import sys
 
 import pytest
@@ -106,10 +107,30 @@ def test_readme_prose_numbers_come_from_results():
     assert f"ours are {float(t3['polyakov']['tv_ratio']):.0f} and " \
            f"{float(t3['zuo']['tv_ratio']):.0f} at 1 ms" in readme
     rep = (ROOT / "results/sip_compare/REPRODUCTION.md").read_text()
-    for phrase in ("already has TV 196.", "reaches 131.62 at t = 6.8", "is 23 times smaller",
-                   "gives 4.8893 s and the consistent reading", "4.8520 s",
-                   "exceeds h = 0.1 on 95."):
-        assert phrase in rep, phrase
+    number = r"([0-9]+(?:\.[0-9]+)?)"
+
+    def found(pattern: str) -> float:
+        m = re.search(pattern.replace("NUM", number), rep)
+        assert m, pattern
+        return float(m.group(1))
+
+    tv = found(r"already has TV NUM")
+    passes = found(r"reaches 131\.62 at t = NUM")
+    smaller = found(r"is NUM times smaller")
+    printed = found(r"gives NUM s and the consistent reading")
+    consistent = found(r"the consistent reading \([^\n]*?\) NUM s")
+    assert f"already has a TV of about {tv:.0f} over 10 s" in readme
+    assert f"passes 131.62 at about {passes:.1f} s" in readme
+    assert f"is about {smaller:.0f} times smaller" in readme
+    assert f"as printed gives {printed:.3f} s and the consistent reading {consistent:.3f} s" \
+        in readme
+    late = {r["derivative_term"]: float(r["max_e1_second_half"])
+            for r in read_csv(ROOT / "results/sip_compare/readings.csv")}
+    assert f"near {late['printed']:.2g} rad" in readme
+    assert f"about {late['exact']:.0e} rad".replace("e-0", "e-") in readme
+    others = [abs(v - paper.CONVERGENCE_TIME["proposed"]) for k, v in readings.items()
+              if k[1] != "0.01" and math.isfinite(v)]
+    assert f"miss by {min(others):.2g} s or more" in readme
 
 
 def test_table3_sample_step_is_the_spacing_of_the_samples_used():
