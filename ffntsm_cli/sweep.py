@@ -927,14 +927,14 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
         failed = {lab: sum(r["label"] == lab and r["status"] != "ok" for r in table)
                   for lab in labels}
         info["failed"] = failed
-        info["wall_time_s"] = {"validate": round(validated - start, 3),
-                               "simulate": round(simulated - validated, 3)}
-        timings = {**info["wall_time_s"], "total": round(time.perf_counter() - start, 3)}
-        info["wall_time_s"] = timings
+        timings = {"validate": round(validated - start, 3),
+                   "simulate": round(simulated - validated, 3),
+                   "total": round(time.perf_counter() - start, 3)}
         write_manifest(tmp / "manifest.json", config=str(config), overrides=list(overrides),
                        timings=timings,
                        status={lab: "ok" if not n else "failed" for lab, n in failed.items()},
-                       extra={"sweep": {k: v for k, v in info.items() if k != "wall_time_s"}})
+                       extra={"sweep": dict(info)})
+        info["wall_time_s"] = timings
     return SweepResult(experiment, spec, run_dir, columns, table, len(points), info)
 
 
