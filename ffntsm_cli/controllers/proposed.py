@@ -108,9 +108,26 @@ class Proposed(Controller):
         return proposed_surface_terms(self._law_params, e1, e2)[0]
 
     def bound(self):
-        """Theorem 2, eq. (20), as printed (the consistent reading is in ``parts``)."""
-        from ffntsm_cli.bounds import theorem2_tmax
+        """Theorem 2, eq. (20), as printed (:func:`theorem2_bound`)."""
+        return theorem2_bound(self.params)
 
-        p = self.params
-        return theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
-                             reading="printed")
+
+def theorem2_bound(params, reading: str = "printed"):
+    """Theorem 2's bound, eq. (20), for the proposed controller's parameters.
+
+    Parameters
+    ----------
+    params : ProposedParams
+        The controller's gains and exponents.
+    reading : {"printed", "consistent"}
+        Which reading of (20) (:func:`ffntsm_cli.bounds.theorem2_tmax`).
+
+    Returns
+    -------
+    Bound
+    """
+    from ffntsm_cli.bounds import theorem2_tmax
+
+    p = params
+    return theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
+                         reading=reading)

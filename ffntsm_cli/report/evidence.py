@@ -37,8 +37,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ffntsm_cli import bounds as B
 from ffntsm_cli.adaptive import HORIZON, SETTLED, Band, BatchResult, settling_batch
+from ffntsm_cli.controllers.proposed import theorem2_bound
 from ffntsm_cli.errors import SimulationError
 from ffntsm_cli.report.base import Report, RunOutputs
 from ffntsm_cli.report.figures import save
@@ -89,8 +89,7 @@ def controller_bounds(controller) -> list:
     out = [b for b in (controller.bound(),) if b is not None]
     p = controller.params
     if getattr(p, "type", None) == "proposed":
-        out.append(B.theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
-                                   reading="consistent"))
+        out.append(theorem2_bound(p, reading="consistent"))
     return out
 
 

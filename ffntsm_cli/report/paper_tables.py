@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 
 from ffntsm_cli import paper
-from ffntsm_cli.bounds import theorem2_tmax
 from ffntsm_cli.config.models import sample_spacing
+from ffntsm_cli.controllers.proposed import theorem2_bound
 
 TABLE2_COLUMNS = ["controller", "label", "type", "source", "convergence_time",
                   "paper_convergence_time", "difference", "last_exit_time", "t_max", "paper_bound",
@@ -142,8 +142,7 @@ def claims(rows, proposed_params=None):
             math.isfinite(r["t_max"]) and round(r["t_max"], dec) == stated)
     if proposed_params is not None:
         p = proposed_params
-        cons = theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
-                             reading="consistent").t_max
+        cons = theorem2_bound(p, reading="consistent").t_max
         add("bound_proposed_consistent", "Theorem 2's estimate is 4.881 s (consistent reading "
             "of (20): Theorem 1 applied to s and to (27))", "4.881 s", f"{cons:.6f} s",
             round(cons, 3) == paper.BOUND["proposed"])

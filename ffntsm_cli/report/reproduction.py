@@ -7,8 +7,8 @@ from __future__ import annotations
 import math
 
 from ffntsm_cli import analysis, paper
-from ffntsm_cli.bounds import theorem2_tmax
 from ffntsm_cli.config.models import sample_spacing
+from ffntsm_cli.controllers.proposed import theorem2_bound
 from ffntsm_cli.report.tables import md_table
 
 
@@ -122,10 +122,7 @@ def explanation_facts(experiment, plant, reference, disturbance, controllers, tr
             "sign()-switching input whose TV grows like 1/dt.")
     if prop is not None:
         p = prop.params
-        printed = theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
-                                reading="printed").t_max
-        cons = theorem2_tmax(p.alpha1, p.beta1, p.alpha2, p.beta2, p.m1, p.m2, p.n1, p.n2,
-                             reading="consistent").t_max
+        printed, cons = (theorem2_bound(p, reading=r).t_max for r in ("printed", "consistent"))
         facts.append(
             f"Theorem 2: eq. (20) as printed gives {printed:.4f} s and the consistent reading "
             f"(Theorem 1 applied to s and to (27)) {cons:.4f} s for these gains; the paper "
