@@ -4,6 +4,7 @@ reported (python-control's part is skipped when it is not installed)."""
 import importlib.util
 import math
 
+import numpy as np
 import pytest
 from rich.console import Console
 from typer.testing import CliRunner
@@ -56,6 +57,34 @@ def test_bare_batch_loop_reaches_the_batchs_final_states(result):
     assert bare.extra["same"] and "identical" in bare.note  # same functions, same order
     assert bare.extra["final"].shape == (Sizes.tiny().batch, 2) and bare.seconds > 0
     assert batch.seconds > 0
+
+
+def test_the_realistic_loop_is_timed_with_every_part_doing_work(result):
+    ideal, real = _row(result, "ffntsm single (kernel"), _row(result, "ffntsm single, realistic")
+    assert real.seconds > 0 and real.final != ideal.final  # the parts change the trajectory
+    names = [t.name for t in result["targets"]]
+    assert "realistic loop / ideal loop, single (per step)" in names
+    assert "realistic loop / ideal loop, batch (per step)" in names
+
+
+def test_the_realistic_options_switch_every_part_on():
+    from ffntsm_cli.app.bench import X0, _sim2
+    from ffntsm_cli.app.bench_realistic import nominal_model, realistic_options
+    from ffntsm_cli.engine.options import SimulationOptions
+    from ffntsm_cli.engine.simulate import simulate
+
+    plant, ctrl, ref, dist = _sim2()
+    options = realistic_options(SimulationOptions(dt=1e-3, t_final=2.0, engine="numpy"))
+    assert options.realistic and options.control_delay == 2 and options.sensor[5] == 1.0
+    model = nominal_model(plant)
+    assert float(model.params.m) == pytest.approx(1.2 * float(plant.params.m))
+    tr = simulate(plant, ctrl, ref, dist, X0, options, model=model)
+    u, ua = np.asarray(tr.column("u")), np.asarray(tr.column("u_applied"))
+    limit, rate = options.actuator[0], options.actuator[1]
+    assert np.max(np.abs(ua)) <= limit and np.max(np.abs(u)) > limit  # the limit bites
+    assert np.max(np.abs(np.diff(ua))) <= rate * 1e-3 * (1 + 1e-12)
+    x1m = np.asarray(tr.column("x1_measured"))
+    assert np.all(x1m != np.asarray(tr.column("x1"))[: len(x1m)])  # noisy, quantized
 
 
 def test_adaptive_solvers_agree_with_the_continuous_run(result):

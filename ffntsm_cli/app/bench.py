@@ -12,6 +12,10 @@ sampled-data control. In one run on one machine it times:
 * ffntsm, a batch of 10^4 initial states without a record, against a bare compiled batch loop
   of the same closed loop (numba ``prange`` over the trajectories, the same threads): the
   yardstick of the batch target (at least 0.9x its speed);
+* the same single trajectory and batch through the realistic loop of issue 12 (a nominal
+  model, sensor noise and quantization with an estimated ``x2``, a delay, a saturating,
+  rate-limited, lagging actuator), against the ideal ones: at most 1.5x per trajectory-step
+  (:mod:`ffntsm_cli.app.bench_realistic`);
 * an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
 * ``ffntsm run configs/sip_compare.yaml`` as a whole process (imports, four controllers,
   tables, figures), cold (an empty kernel cache: every kernel compiled) and warm, against the
@@ -45,6 +49,7 @@ import numpy as np
 
 from ffntsm_cli.app.bench_evidence import evidence_part
 from ffntsm_cli.app.bench_process import find_config, process_part
+from ffntsm_cli.app.bench_realistic import realistic_part
 from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
 from ffntsm_cli.app.machine import describe
 
@@ -224,7 +229,7 @@ def _grid(reference, dt, horizon):
 
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
               sweep: bool = True, run_command: bool = True, evidence: bool = False,
-              log=print) -> dict:
+              realistic: bool = True, log=print) -> dict:
     """Run the bench and return its measurements (see the module docstring).
 
     Parameters
@@ -236,6 +241,9 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
         initial-condition sweep, the timing of ``ffntsm run configs/sip_compare.yaml``
         (skipped with a note when the configs are not found;
         :func:`ffntsm_cli.app.bench_process.process_part`).
+    realistic : bool
+        Also time the realistic loop against the ideal one
+        (:mod:`ffntsm_cli.app.bench_realistic`).
     evidence : bool
         Also time the evidence of ``configs/fixed_time_evidence.yaml`` against the ideal
         fixed-step batch (:mod:`ffntsm_cli.app.bench_evidence`; about a minute or more).
@@ -353,6 +361,11 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     targets.append(information("batch trajectory-steps/s (M), ffntsm", rate / 1e6, cpu_name))
     targets.append(information("batch trajectory-steps/s (M), bare loop", bare_rate / 1e6,
                                cpu_name))
+    if realistic:
+        more, goals = realistic_part(z, plant, ctrl, ref, dist, X0, xb, t_single, t_batch,
+                                     _best, log)
+        rows += more
+        targets += goals
 
     # -- ecosystem --------------------------------------------------------------------------
     law_at, rhs = user_closed_loop(plant, ctrl, ref, dist)
