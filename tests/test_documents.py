@@ -95,7 +95,7 @@ def broken_citations(root: Path, files: list[Path]) -> list[str]:
 
 
 #: Markdown files that commands write into a run directory (named bare, as outputs, not cited).
-WRITTEN_BY_RUNS = ("metrics.md",)
+WRITTEN_BY_RUNS = ("metrics.md", "ROBUSTNESS.md")
 
 
 def test_every_cited_document_and_section_exists():

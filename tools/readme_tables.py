@@ -17,13 +17,22 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = re.compile(
-    r"(<!-- (table[23]|readings|sim1_table):([A-Za-z0-9_.-]+) -->\n)(.*?)(<!-- /\2:\3 -->)", re.S)
+    r"(<!-- (table[23]|readings|sim1_table|ablation|ablation_claims):([A-Za-z0-9_.-]+) -->\n)"
+    r"(.*?)(<!-- /\2:\3 -->)", re.S)
 
 
 def _num(text: str, digits: int) -> str:
     if text in ("", "nan"):
         return "—"
     return f"{float(text):.{digits}g}"
+
+
+def _ablation_cell(r: dict) -> str:
+    t = float(r["median_convergence_time"])
+    time = "never" if t == float("inf") else f"{t:.4g} s"
+    tv = float(r["median_tv"])
+    return (f"{time}, TV {'inf' if tv == float('inf') else f'{tv:.4g}'}, "
+            f"{r['failed']}/{r['samples']} failed")
 
 
 def render(kind: str, run: str, root: Path = ROOT) -> str:
@@ -49,6 +58,20 @@ def render(kind: str, run: str, root: Path = ROOT) -> str:
         body = [[r["derivative_term"], r["threshold"], r["mode"].replace("_", " "),
                  _num(r["convergence_time"], 4), _num(r["difference"], 2),
                  _num(r["max_e1_second_half"], 3)] for r in rows]
+    elif kind == "ablation":
+        labels = list(dict.fromkeys(r["label"] for r in rows))
+        head = ["condition", *labels]
+        body = []
+        for cond in dict.fromkeys(r["condition"] for r in rows):
+            cells = {r["label"]: r for r in rows if r["condition"] == cond}
+            body.append([cond, *(_ablation_cell(cells[lb]) for lb in labels)])
+    elif kind == "ablation_claims":
+        claims = list(dict.fromkeys(r["claim"] for r in rows))
+        head = ["condition", *(c.replace("_", " ") for c in claims)]
+        body = []
+        for cond in dict.fromkeys(r["condition"] for r in rows):
+            held = {r["claim"]: r["holds"] for r in rows if r["condition"] == cond}
+            body.append([cond, *("yes" if held[c] == "true" else "no" for c in claims)])
     else:
         head = ["controller", "TV", "paper TV", "TV ratio", "paper TV ratio", "effort",
                 "paper effort", "effort ratio", "paper effort ratio"]

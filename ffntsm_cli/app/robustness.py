@@ -129,7 +129,7 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
                          {k: x for k, (_, x) in paths.items()})
     names = list(draws.values)
     doc = copy.deepcopy(data)
-    for key in ("uncertainty", "sweep"):
+    for key in ("uncertainty", "sweep", "ablation"):
         doc.pop(key, None)
     base = registry.create(registry.PLANTS, experiment.plant)
     x0_file = (experiment.initial_state.x1, experiment.initial_state.x2)
@@ -251,8 +251,9 @@ def run_study(study: Study, experiment, executor="process", workers: int | None 
     study.rows = [{"sample": k, **{p: study.values[p][k].item() for p in study.paths},
                    **results[(k, j)]} for k in range(n) for j in range(n_ctrl)]
     study.summary = summarise(study.rows, study.labels, study.effort)
-    spec = experiment.uncertainty
-    study.info = {"samples": n, "seed": spec.seed, "vary": dict(spec.vary),
+    spec = experiment.uncertainty  # None for the repeated runs of an ablation's condition
+    study.info = {"samples": n, "seed": spec and spec.seed, "vary": dict(spec.vary) if spec
+                  else {},
                   "redraws": dict(study.redraws), "invalid": len(study.invalid),
                   "tasks": len(study.tasks), **ex.describe(),
                   "wall_time_s": round(time.perf_counter() - start, 3)}

@@ -9,7 +9,9 @@ with ``force=True``.
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -57,6 +59,8 @@ class RunResult:
     robustness : Study or None
         The Monte Carlo study of an ``uncertainty:`` section
         (:class:`ffntsm_cli.app.robustness.Study`).
+    ablation : Ablation or None
+        The conditions of an ``ablation:`` section (:class:`ffntsm_cli.app.ablation.Ablation`).
     """
 
     experiment: BaseModel
@@ -66,6 +70,7 @@ class RunResult:
     failures: dict[str, SimulationError] = field(default_factory=dict)
     built: Built | None = None
     robustness: Any = None
+    ablation: Any = None
 
     @property
     def ok(self) -> bool:
@@ -206,6 +211,7 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
         The config has a ``sweep:`` section (:func:`ffntsm_cli.app.sweep.run_sweep` runs those).
     """
     experiment, data = load_experiment(config, list(overrides))
+    config_name = "<dict>" if isinstance(config, Mapping) else str(config)
     if experiment.sweep is not None:
         raise FfntsmError(f"{config}: this experiment has a sweep: section; run it with "
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
@@ -217,13 +223,11 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
     built, trajs, failures, timings, rows = execute(experiment, progress)
     study = None
     extra = {"engines": engines(trajs, failures)}
-    if experiment.uncertainty is not None:
-        from ffntsm_cli.app.robustness import plan_study, run_study
-
-        bar = (lambda done, n: progress("Monte Carlo", done / n)) if progress else None
-        study = run_study(plan_study(experiment, data, chunk_size), experiment, executor,
-                          workers, scheduler, bar)
-        extra["robustness"] = study.info
+    if experiment.uncertainty is not None or experiment.ablation is not None:
+        with shared_executor(executor, workers, scheduler) as ex:
+            study, ablation = _studies(experiment, data, ex, chunk_size, progress, extra)
+    else:
+        ablation = None
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_outputs(tmp, experiment, built, trajs, rows)
@@ -231,12 +235,55 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
                 from ffntsm_cli.app.robustness import write_study
 
                 write_study(tmp, study)
+            if ablation is not None:
+                from ffntsm_cli.report.ablation_doc import write_ablation
+
+                write_ablation(tmp, experiment, ablation.names, ablation.sections,
+                               ablation.samples, ablation.rows, ablation.claims,
+                               study.summary if study is not None else None)
             timings["total"] = round(time.perf_counter() - start, 3)
-            write_manifest(tmp / "manifest.json", config=str(config),
+            write_manifest(tmp / "manifest.json", config=config_name,
                            overrides=list(overrides), timings=timings,
                            status={r["label"]: r["status"] for r in rows},
                            extra=extra, experiment=experiment)
-    return RunResult(experiment, run_dir, rows, trajs, failures, built, study)
+    return RunResult(experiment, run_dir, rows, trajs, failures, built, study, ablation)
+
+
+def _studies(experiment, data, ex, chunk_size, progress, extra):
+    """The Monte Carlo study and the ablation of ``experiment``, on one open executor."""
+    from ffntsm_cli.app.ablation import run_ablation
+    from ffntsm_cli.app.robustness import plan_study, run_study
+
+    study = ablation = None
+    if experiment.uncertainty is not None:
+        bar = (lambda done, n: progress("Monte Carlo", done / n)) if progress else None
+        study = run_study(plan_study(experiment, data, chunk_size), experiment, ex, None, None,
+                          bar)
+        extra["robustness"] = study.info
+    if experiment.ablation is not None:
+        ablation = run_ablation(experiment, data, ex, None, None, chunk_size,
+                                progress and (lambda name, f: progress(f"ablation: {name}", f)),
+                                study)
+        extra["ablation"] = ablation.info
+    return study, ablation
+
+
+@contextlib.contextmanager
+def shared_executor(executor, workers, scheduler):
+    """One executor for every task of a run (its workers start once), closed at the end and
+    aborted on an error, Ctrl-C or SIGTERM; an open executor is used as it is."""
+    from ffntsm_cli.app.executors import Executor, make_executor
+
+    if isinstance(executor, Executor):
+        yield executor
+        return
+    ex = make_executor(executor, workers, scheduler)
+    try:
+        yield ex
+    except BaseException:
+        ex.abort()
+        raise
+    ex.close()
 
 
 def execute(experiment, progress=None):

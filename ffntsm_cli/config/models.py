@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field, field_validator, model_serializer, model_validator
 
+from ffntsm_cli.config.ablation import AblationConfig, ablation_problems
 from ffntsm_cli.config.checks import cross_field_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
 from ffntsm_cli.config.sensor import SensorConfig
@@ -355,6 +356,8 @@ def experiment_model():
         runs of ``cases``, each on its case's plant, unless ``model`` is given).
         ``uncertainty`` (optional) adds a Monte Carlo study to ``ffntsm run``
         (:mod:`ffntsm_cli.config.uncertainty`, :mod:`ffntsm_cli.app.robustness`).
+        ``ablation`` (optional) runs the comparison once per set of non-ideal sections
+        (:mod:`ffntsm_cli.config.ablation`, :mod:`ffntsm_cli.app.ablation`).
         """
 
         # a path component of the run directory: no "/", and no leading "." (".", "..", hidden)
@@ -377,6 +380,7 @@ def experiment_model():
         evidence: EvidenceConfig | None = None
         sweep: SweepConfig | None = None
         uncertainty: UncertaintyConfig | None = None
+        ablation: AblationConfig | None = None
 
         # a reference must also have x1d' and x1d'' (eq. (16))
         _ref = field_validator("reference")(_expression(
@@ -396,7 +400,8 @@ def experiment_model():
 
         @model_validator(mode="after")
         def _checks(self):
-            problems = cross_field_problems({n: getattr(self, n) for n in type(self).model_fields})
+            fields = {n: getattr(self, n) for n in type(self).model_fields}
+            problems = cross_field_problems(fields) + ablation_problems(fields)
             if problems:
                 raise FieldErrors(problems)
             return self
@@ -417,6 +422,8 @@ def experiment_model():
                     data.pop(name, None)
             if self.uncertainty is None:  # or without a Monte Carlo study
                 data.pop("uncertainty", None)
+            if self.ablation is None:  # or without an ablation
+                data.pop("ablation", None)
             return data
 
         def run_options(self, **changes) -> SimulationOptions:

@@ -268,10 +268,12 @@ def compare_manifest(name: str, old: Path, new: Path, rtol: float) -> FileCompar
     def top(key):
         return key.split(".", 1)[0]
 
-    res.notes.append("excluded by name: " + ", ".join(VOLATILE) + ", ffntsm.git")
+    res.notes.append("excluded by name: " + ", ".join(VOLATILE) + ", ffntsm.git, "
+                     "*.wall_time_s")
     env, unrecorded = [], set()
     for key in sorted(set(a) | set(b), key=lambda k: (top(k), k)):
-        if top(key) in VOLATILE or key.startswith("ffntsm.git."):
+        if (top(key) in VOLATILE or key.startswith("ffntsm.git.")
+                or key.rsplit(".", 1)[-1] == "wall_time_s"):  # a study's, an ablation's
             continue
         if top(key) in ENVIRONMENT:
             if key not in a or key not in b:

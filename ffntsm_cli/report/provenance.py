@@ -178,7 +178,8 @@ def provenance(config: str | Path, experiment=None) -> dict:
     package = Path(ffntsm_cli.__file__).resolve().parent
     return {
         "ffntsm": {"version": ffntsm_cli.__version__, "git": git_state(package)},
-        "config_git": git_state(Path(config).resolve().parent),
+        "config_git": ("not a file: the experiment was given as a mapping" if config == "<dict>"
+                       else git_state(Path(config).resolve().parent)),
         "python": platform.python_version(),
         "libraries": library_versions(),
         "plugins": plugin_distributions(),
