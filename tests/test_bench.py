@@ -243,3 +243,23 @@ def test_the_run_targets_hold_on_wall_and_on_cpu_time_separately():
                         ("same, from CPU time", 2.0, True)]
     assert best([Timing(2.0, 1.0), Timing(1.0, 3.0)]) == Timing(1.0, 1.0)
     assert all(t.ok is False for t in process_targets(cold, warm, Timing(0.0, math.nan))[:2])
+
+
+def test_the_study_target_counts_every_run_of_the_committed_study_once():
+    """results/sip_robustness: the nominal run, 500 samples of the study, and the ablation's
+    ideal, control and actuator conditions (1 run each), uncertainty and sensor (500 each);
+    its `all` condition is the study itself: 1504 runs of 5 controllers x 10^4 steps."""
+    import json
+
+    from ffntsm_cli.app.bench_study import trajectory_steps
+
+    from .conftest import ROOT
+
+    manifest = json.loads((ROOT / "results" / "sip_robustness" / "manifest.json").read_text())
+    assert trajectory_steps(manifest, 5, 10_000) == 1504 * 5 * 10_000
+    assert trajectory_steps({}, 5, 10_000) == 5 * 10_000  # a plain run
+
+
+def test_the_bench_has_a_study_option():
+    res = CliRunner().invoke(app, ["bench", "--help"])
+    assert "--study" in res.output

@@ -21,6 +21,8 @@ sampled-data control. In one run on one machine it times:
   tables, figures), cold (an empty kernel cache: every kernel compiled) and warm, against the
   import of ffntsm's dependencies by a new process, the same initial-condition sweep through
   ``ffntsm sweep`` and the writing of Figures 3-6 (:mod:`ffntsm_cli.app.bench_process`);
+* with ``study=True``, ``ffntsm run configs/sip_robustness.yaml`` warm against its
+  trajectory-steps at the bare batch loop's rate (:mod:`ffntsm_cli.app.bench_study`);
 * with ``evidence=True``, the evidence of ``configs/fixed_time_evidence.yaml`` against the
   ideal fixed-step batch on the same initial states (:mod:`ffntsm_cli.app.bench_evidence`);
 * python-control (``nlsys`` + ``input_output_response``, default tolerances and
@@ -50,6 +52,7 @@ import numpy as np
 from ffntsm_cli.app.bench_evidence import evidence_part
 from ffntsm_cli.app.bench_process import find_config, process_part
 from ffntsm_cli.app.bench_realistic import realistic_part
+from ffntsm_cli.app.bench_study import study_part
 from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
 from ffntsm_cli.app.machine import describe
 
@@ -229,7 +232,7 @@ def _grid(reference, dt, horizon):
 
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
               sweep: bool = True, run_command: bool = True, evidence: bool = False,
-              realistic: bool = True, log=print) -> dict:
+              realistic: bool = True, study: bool = False, log=print) -> dict:
     """Run the bench and return its measurements (see the module docstring).
 
     Parameters
@@ -244,6 +247,10 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     realistic : bool
         Also time the realistic loop against the ideal one
         (:mod:`ffntsm_cli.app.bench_realistic`).
+    study : bool
+        Also time ``ffntsm run configs/sip_robustness.yaml`` warm against its
+        trajectory-steps at the bare batch loop's rate (:mod:`ffntsm_cli.app.bench_study`;
+        a few minutes).
     evidence : bool
         Also time the evidence of ``configs/fixed_time_evidence.yaml`` against the ideal
         fixed-step batch (:mod:`ffntsm_cli.app.bench_evidence`; about a minute or more).
@@ -449,6 +456,14 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
                                    cpu_name)
         rows += more
         targets += goals
+    if study:
+        path = find_config("sip_robustness.yaml")
+        if path is None:
+            log("configs/sip_robustness.yaml not found: the study timing is skipped")
+        else:
+            more, goals = study_part(path, bare_rate, log, cpu_name)
+            rows += more
+            targets += goals
     if evidence:
         path = find_config("fixed_time_evidence.yaml")
         if path is None:

@@ -72,7 +72,7 @@ def best(timings) -> Timing:
     return Timing(min(t.wall for t in timings), min(t.cpu for t in timings))
 
 
-def time_command(args: list[str], cache: Path) -> Timing:
+def time_command(args: list[str], cache: Path, ok_codes=(0,)) -> Timing:
     """Wall and CPU seconds of ``python -m ffntsm_cli ARGS`` as a new process, with the kernel
     cache at ``cache``. The CPU seconds do not depend on what else the cores run (much less
     than the wall seconds do): they are what the command costs on idle cores.
@@ -80,14 +80,14 @@ def time_command(args: list[str], cache: Path) -> Timing:
     Raises
     ------
     RuntimeError
-        When the command fails (its last stderr line).
+        When the command exits with a code not in ``ok_codes`` (its last stderr line).
     """
     env = {**os.environ, "FFNTSM_KERNEL_CACHE": str(cache)}
     t0, c0 = time.perf_counter(), _children_cpu()
     res = subprocess.run([sys.executable, "-m", "ffntsm_cli", *args], env=env,
                          capture_output=True, text=True)
     sec, cpu = time.perf_counter() - t0, _children_cpu() - c0
-    if res.returncode != 0:
+    if res.returncode not in ok_codes:
         last = (res.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise RuntimeError(f"ffntsm {' '.join(args)} failed: {last}")
     return Timing(sec, cpu)

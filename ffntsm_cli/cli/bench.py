@@ -82,6 +82,10 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
               "--evidence", help="Also time the evidence of configs/fixed_time_evidence.yaml "
                                  "against the ideal fixed-step batch (a minute or more).")
           ] = False,
+          study: Annotated[bool, typer.Option(
+              "--study", help="Also time `ffntsm run configs/sip_robustness.yaml` (the Monte "
+                              "Carlo study and ablation) against the bare batch loop (a few "
+                              "minutes).")] = False,
           ) -> None:
     """Time the engine on Simulation 2 against python-control, scipy and plain Python.
 
@@ -89,7 +93,7 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="Shorter horizons,
     """
     result = run_bench(Sizes.quick() if quick else Sizes(), control=not no_control,
                        scipy=not no_scipy, sweep=not no_sweep, run_command=not no_run,
-                       evidence=evidence, log=lambda m: err.print(m, highlight=False))
+                       evidence=evidence, study=study, log=lambda m: err.print(m, highlight=False))
     render(result, make_console(pipe_width=150))  # the speed table is wider than 120
 
 
