@@ -121,3 +121,27 @@ def test_bench_times_the_png_figures_and_the_import_floor(short_config):
     for key in ("decimated", "full", "imports"):
         wall, cpu = res[key]
         assert 0 < wall < 600 and 0 < cpu < 600
+
+
+def test_the_control_figure_shows_the_input_the_plant_received():
+    """With an actuator the controller's command exceeds the limit; Figure 6's panels show the
+    applied input, which never does."""
+    import yaml
+
+    from ffntsm_cli.app.ablation import condition_doc
+
+    from .conftest import ROOT
+
+    doc = yaml.safe_load((ROOT / "configs" / "sip_robustness.yaml").read_text())
+    doc = condition_doc(doc, ["actuator"])
+    doc["controllers"] = [c for c in doc["controllers"] if c["label"] == "li"]
+    doc["simulation"]["t_final"] = 1.0
+    doc["metrics"]["window"] = [0, 1]
+    result = run_experiment(doc, write=False)
+    tr = result.trajectories["li"]
+    assert np.max(np.abs(tr.u)) > 30.0 >= np.max(np.abs(tr.u_applied))
+    fig = F.control_figure([tr], type("P", (), {"units": ("rad", "rad/s", "N")})(),
+                           lambda i, t: "li", decimate=False)
+    main = fig.axes[0]
+    y = np.concatenate([line.get_ydata() for line in main.get_lines()])
+    assert np.max(np.abs(y)) <= 30.0 and "applied" in main.get_ylabel()

@@ -134,7 +134,7 @@ def control_figure(trajs, plant, title, *, dpi=DPI, decimate=True, pool=None):
     t0 = round(ZOOM_AT * t_end, 1)
     window = (t0, min(t0 + ZOOM_SECONDS, t_end))
     for ax, tr in zip(axes, trajs, strict=True):
-        u = tr.column("u")
+        u = tr.column(plots.control_signal(tr)[0])
         lo, hi = _range(u, pad=0.04)
         ticks = [v for v in ax.get_yticks() if lo <= v <= hi]
         ax.set_ylim(lo, hi + 0.95 * (hi - lo))  # headroom: the inset sits above the data

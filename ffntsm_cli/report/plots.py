@@ -153,8 +153,18 @@ def plot_phase(ax, traj, *, units=("", "")):
     return [path, start]
 
 
+def control_signal(traj) -> tuple[str, str]:
+    """The input a control figure shows: ``("u_applied", label)`` when the run recorded the
+    input the plant received (a control period, a delay or an actuator), else ``("u", ...)``
+    (the controller's command is then what the plant received)."""
+    if traj.u_applied is not None:
+        return "u_applied", "applied $u$"
+    return "u", "$u$"
+
+
 def plot_control(ax, traj, *, unit: str = "", window=None, decimate: bool = True):
-    """Control input ``u(t)``.
+    """Control input ``u(t)``: the applied input when the run recorded one
+    (:func:`control_signal`).
 
     The parameters are those of :func:`plot_tracking_error` (``unit``: of the input).
 
@@ -163,10 +173,11 @@ def plot_control(ax, traj, *, unit: str = "", window=None, decimate: bool = True
     list of matplotlib.lines.Line2D
     """
     w = _window(traj.t, window)
-    line = plot_series(ax, traj.t[w], traj.column("u")[w], decimate=decimate, lw=0.8,
-                       label="$u$", **line_style(0))
+    name, label = control_signal(traj)
+    line = plot_series(ax, traj.t[w], traj.column(name)[w], decimate=decimate, lw=0.8,
+                       label=label, **line_style(0))
     ax.set_xlabel(TIME_LABEL)
-    ax.set_ylabel(f"$u${_unit(unit)}")
+    ax.set_ylabel(f"{label}{_unit(unit)}")
     return [line]
 
 
