@@ -21,7 +21,10 @@ The steps:
    process pool or Dask, like sweeps) with a progress callback, and
    :func:`write_study` writes ``robustness.csv`` (one row per sample and controller: ``sample``,
    the drawn values, the columns of metrics.csv) and ``robustness_summary.csv``
-   (:mod:`ffntsm_cli.app.robustness_summary`) into the run's staged directory.
+   (:mod:`ffntsm_cli.app.robustness_summary`) into the run's staged directory, with the
+   figures of ``uncertainty.figures`` (:mod:`ffntsm_cli.app.robustness_figures`; for the
+   envelope of ``e1``, each task also returns ``e1`` of its samples on a coarse time grid,
+   :mod:`ffntsm_cli.app.robustness_envelope`).
 
 Rows are ordered by sample, then controller, floats written as ``repr``: the files do not
 depend on the executor, the number of workers or the chunk size.
@@ -38,6 +41,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
+from ffntsm_cli.app import robustness_envelope as env
 from ffntsm_cli.app.batches import _Memo, _signals, batch_rows, chunk_size_for
 from ffntsm_cli.app.cases import nominal_model
 from ffntsm_cli.app.metric_rows import metric_row
@@ -70,6 +74,9 @@ class Study:
         Samples that do not run, and why.
     rows, summary : list of dict
         The rows of robustness.csv and robustness_summary.csv (after :func:`run_study`).
+    grid, envelope : ndarray and dict, or None
+        With the envelope figure (:mod:`ffntsm_cli.app.robustness_envelope`): its times, and
+        after :func:`run_study` its quantiles per controller label.
     info : dict
         What the manifest records.
     """
@@ -85,6 +92,8 @@ class Study:
     rows: list[dict[str, Any]] = field(default_factory=list)
     summary: list[dict[str, Any]] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    grid: np.ndarray | None = None
+    envelope: dict[str, dict] | None = None
 
     @property
     def columns(self) -> list[str]:
@@ -152,12 +161,18 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
         x0.append(state)
     size = chunk_size_for(experiment, chunk_size)
     hold = varies_plant(spec)
+    sim, stride, grid = experiment.simulation, None, None
+    if env.wants_envelope(experiment):
+        stride = env.grid_stride(sim.steps)
+        grid = env.grid_times(sim.steps, sim.dt, stride)
     tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + size],
-              "plants": plants[lo:lo + size] if hold else None, "x0": x0[lo:lo + size]}
+              "plants": plants[lo:lo + size] if hold else None, "x0": x0[lo:lo + size],
+              "envelope": stride}
              for j in range(len(experiment.controllers))
              for lo in range(0, len(good), size)]
     return Study(names, draws.values, draws.redraws, tasks, invalid, spec.samples,
-                 [c.label for c in experiment.controllers], experiment.metrics.effort)
+                 [c.label for c in experiment.controllers], experiment.metrics.effort,
+                 grid=grid)
 
 
 def run_task(task: dict) -> list[dict]:
@@ -191,6 +206,13 @@ def run_task(task: dict) -> list[dict]:
     return [batch_rows(experiment, p, reference, disturbance, controller, [s], model,
                        trajectories=[k])[0]
             for p, s, k in zip(truths, x0, task["samples"], strict=True)]
+
+
+def run_task_with_envelope(task: dict) -> tuple[list[dict], np.ndarray]:
+    """:func:`run_task`'s rows (the same call), and ``e1`` of its samples on the envelope's
+    grid (:func:`ffntsm_cli.app.robustness_envelope.coarse_e1`)."""
+    rows = run_task(task)
+    return rows, env.coarse_e1(task, rows)
 
 
 def run_study(study: Study, experiment, executor="process", workers: int | None = None,
@@ -231,11 +253,17 @@ def run_study(study: Study, experiment, executor="process", workers: int | None 
     done = n - len(remaining)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, workers, scheduler) if own else executor
+    with_env = study.grid is not None
+    e1 = [np.full((n, study.grid.size), np.nan) for _ in range(n_ctrl)] if with_env else None
     try:
         if progress is not None:
             progress(done, n)
-        for t, rows in ex.map_unordered(run_task, study.tasks):
+        for t, out in ex.map_unordered(run_task_with_envelope if with_env else run_task,
+                                       study.tasks):
             task = study.tasks[t]
+            rows = out
+            if with_env:  # the rows, and e1 of the task's samples on the envelope's grid
+                rows, e1[task["controller"]][task["samples"]] = out
             for k, row in zip(task["samples"], rows, strict=True):
                 results[(k, task["controller"])] = row
                 remaining[k] -= 1
@@ -251,15 +279,24 @@ def run_study(study: Study, experiment, executor="process", workers: int | None 
     study.rows = [{"sample": k, **{p: study.values[p][k].item() for p in study.paths},
                    **results[(k, j)]} for k in range(n) for j in range(n_ctrl)]
     study.summary = summarise(study.rows, study.labels, study.effort)
+    if with_env:
+        study.envelope = {lab: env.quantiles(x) for lab, x in zip(study.labels, e1, strict=True)}
     spec = experiment.uncertainty
     study.info = {"samples": n, "seed": spec.seed, "vary": dict(spec.vary),
                   "redraws": dict(study.redraws), "invalid": len(study.invalid),
                   "tasks": len(study.tasks), **ex.describe(),
+                  **({"envelope_times": int(study.grid.size)} if with_env else {}),
                   "wall_time_s": round(time.perf_counter() - start, 3)}
     return study
 
 
-def write_study(tmp: Path, study: Study) -> None:
-    """Write robustness.csv and robustness_summary.csv into the staged run directory."""
+def write_study(tmp: Path, study: Study, experiment=None) -> None:
+    """Write robustness.csv and robustness_summary.csv into the staged run directory, and
+    with ``experiment`` the figures of ``uncertainty.figures``
+    (:func:`ffntsm_cli.app.robustness_figures.write_study_figures`)."""
     write_csv(tmp / "robustness.csv", study.columns, study.rows)
     write_csv(tmp / "robustness_summary.csv", summary_columns(study.effort), study.summary)
+    if experiment is not None:
+        from ffntsm_cli.app.robustness_figures import write_study_figures
+
+        write_study_figures(tmp, experiment, study)

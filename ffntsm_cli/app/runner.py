@@ -230,7 +230,7 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
             if study is not None:
                 from ffntsm_cli.app.robustness import write_study
 
-                write_study(tmp, study)
+                write_study(tmp, study, experiment)
             timings["total"] = round(time.perf_counter() - start, 3)
             write_manifest(tmp / "manifest.json", config=str(config),
                            overrides=list(overrides), timings=timings,

@@ -7,7 +7,6 @@ installed. :func:`experiment_model` builds the model once per process.
 
 from __future__ import annotations
 
-import re
 from functools import cache
 from typing import Annotated, Any, Literal, Union
 
@@ -15,6 +14,7 @@ from pydantic import Field, field_validator, model_serializer, model_validator
 
 from ffntsm_cli.config.checks import cross_field_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.figure_names import FIGURE_FORMATS, bad_figure_names
 from ffntsm_cli.config.sensor import SensorConfig
 from ffntsm_cli.config.sweep_grammar import spec_problems
 from ffntsm_cli.config.uncertainty import UncertaintyConfig
@@ -182,12 +182,9 @@ def _default_figures() -> dict:
     return {k: f"{k}.png" for k in ("tracking_error", "states", "phase", "control")}
 
 
-#: Formats a figure can be written in: its file name's extension, or ``output.format``.
-FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Resolution of PNG figures (``output.dpi``) and its allowed range.
 DEFAULT_DPI = 200
 DPI_RANGE = (50, 1200)
-_FIGURE_NAME = re.compile(r"^[A-Za-z0-9_.-]+\.(" + "|".join(FIGURE_FORMATS) + r")$")
 
 
 class OutputConfig(Strict):
@@ -208,11 +205,9 @@ class OutputConfig(Strict):
     @field_validator("figures")
     @classmethod
     def _figure_names(cls, v):
-        bad = [k for k, name in v.items() if not _FIGURE_NAME.match(name)]
+        bad = bad_figure_names(v)
         if bad:
-            ends = ", ".join("." + f for f in FIGURE_FORMATS)
-            raise FieldErrors([((k,), f"{v[k]!r} is not a figure file name: letters, digits, "
-                                     f"'_', '.', '-' ending in {ends}") for k in bad])
+            raise FieldErrors(bad)
         return v
 
     @field_validator("dpi", mode="before")

@@ -27,13 +27,14 @@ import difflib
 import hashlib
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
 from ffntsm_cli.config.ast_text import parse_expression
 from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.figure_names import bad_figure_names
 from ffntsm_cli.model.params import Strict
 
 #: The distributions and their arguments.
@@ -103,16 +104,29 @@ def parse_distribution(text) -> Distribution:
     return Distribution(kind, args)
 
 
+#: The study's figures (:mod:`ffntsm_cli.app.robustness_figures`): kind -> default file name
+#: under ``figures/``.
+STUDY_FIGURES = {"box": "robustness_box.png", "envelope": "robustness_envelope.png",
+                 "cdf": "robustness_cdf.png"}
+StudyFigureKind = Literal["box", "envelope", "cdf"]
+
+
 class UncertaintyConfig(Strict):
-    """The ``uncertainty:`` section (module docstring)."""
+    """The ``uncertainty:`` section (module docstring).
+
+    ``figures`` maps each of the study's figure kinds (:data:`STUDY_FIGURES`) to its file name
+    under ``figures/``, as ``output.figures`` does for the nominal run (its extension is the
+    format; ``output.dpi`` and ``output.format`` apply); default: all three, ``{}``: none.
+    """
 
     samples: int = Field(ge=1, le=MAX_SAMPLES)
     seed: int = Field(default=0, ge=0)
     vary: dict[str, Any] = Field(min_length=1)
+    figures: dict[StudyFigureKind, str] = Field(default_factory=lambda: dict(STUDY_FIGURES))
 
     @model_validator(mode="after")
     def _grammar(self):
-        problems = []
+        problems = [(("figures", *k), msg) for k, msg in bad_figure_names(self.figures)]
         for key, text in self.vary.items():
             if not key.strip() or any(not p.strip() for p in key.split(".")):
                 problems.append((("vary", key), "not a dot path such as plant.m"))
