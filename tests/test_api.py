@@ -129,7 +129,8 @@ def test_to_pandas_metrics_and_trajectories(compare):
     one = compare.trajectories["zuo"].to_pandas()
     assert isinstance(one.index, pd.Index) and one.index.name == "t"
     np.testing.assert_array_equal(one["u"].to_numpy(), compare.trajectories["zuo"].u)
-    with pytest.raises(ValueError, match="'trajectories', 'robustness' or 'robustness_summary'"):
+    with pytest.raises(ValueError,
+                       match="'robustness', 'robustness_summary' or 'robustness_envelope'"):
         compare.to_pandas("tables")
 
 

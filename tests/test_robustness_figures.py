@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from ffntsm_cli.api.result import Result
 from ffntsm_cli.app.robustness_envelope import (
     ENVELOPE_POINTS,
     PERCENTILES,
@@ -133,7 +134,10 @@ def test_figures_are_written_and_rows_do_not_change_without_them(study, tmp_path
         data = (run / "figures" / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     off = write(tmp_path, CONFIG + "  figures: {}\n", "off.yaml")
-    run_experiment(off, out=tmp_path / "off", executor="local")
+    without = Result(run_experiment(off, out=tmp_path / "off", executor="local"))
+    assert without.robustness_envelope is None and without.robustness is not None
+    with pytest.raises(ValueError, match="did not compute the envelope"):
+        without.to_pandas("robustness_envelope")
     for name in ("robustness.csv", "robustness_summary.csv", "metrics.csv"):
         assert (tmp_path / "off" / name).read_bytes() == (run / name).read_bytes()
     assert not (tmp_path / "off" / "robustness_envelope.csv").exists()
@@ -170,3 +174,46 @@ def test_bad_figures_are_one_line_naming_the_field(tmp_path, figures, message):
     assert len(lines) == 1 and message in lines[0], res.output
     assert f"{cfg}:" in lines[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_the_python_api_returns_the_envelope_in_memory(study):
+    """``ff.run`` in memory: its envelope rows are robustness_envelope.csv's, cell for cell."""
+    import ffntsm_cli as ff
+    from ffntsm_cli.report.tables import fmt
+
+    cfg, tmp, _ = study
+    res = ff.run(cfg)
+    written = read_csv(tmp / "run" / "robustness_envelope.csv")
+    assert res.run_dir is None and len(res.robustness_envelope) == len(written) == 2 * 751
+    for mine, theirs in zip(res.robustness_envelope, written, strict=True):
+        assert {k: fmt(v) for k, v in mine.items()} == theirs
+    pytest.importorskip("pandas")
+    frame = res.to_pandas("robustness_envelope")
+    assert list(frame.columns) == list(written[0]) and len(frame) == 2 * 751
+
+
+def test_a_task_keeps_only_the_coarse_grid(monkeypatch, tmp_path):
+    """40 s at 2 ms (20000 steps): the envelope's run records every 20th step, 1001 times per
+    trajectory, whatever the horizon (the memory of a task is chunk x signals x 1001)."""
+    from ffntsm_cli.app import robustness_envelope as env
+    from ffntsm_cli.app.robustness import plan_study, run_task
+    from ffntsm_cli.config import load_experiment
+
+    cfg = write(tmp_path, BASE.replace("t_final: 2", "t_final: 40") + MODEL
+                + "uncertainty: {samples: 3, seed: 1, vary: {plant.m: relative(0.2)}}\n")
+    exp, data = load_experiment(cfg)
+    study = plan_study(exp, data)
+    assert study.grid.size == ENVELOPE_POINTS + 1 and study.grid[-1] == 40.0
+    calls, real = [], env.simulate
+
+    def spy(*args, **kw):
+        traj = real(*args, **kw)
+        calls.append((args[5].record_every, np.asarray(traj.e1).shape))
+        return traj
+
+    monkeypatch.setattr(env, "simulate", spy)
+    task = study.tasks[0]
+    rows = run_task(task)
+    e1 = env.coarse_e1(task, rows)
+    assert calls == [(20, (ENVELOPE_POINTS + 1, 3))] and e1.shape == (3, ENVELOPE_POINTS + 1)
+    assert np.isfinite(e1).all() and np.all(e1[:, 0] == 1.0)  # e1(0) = x1(0) - sin(0)

@@ -159,6 +159,10 @@ class Result:
         With an ``uncertainty:`` section, the rows of ``robustness.csv`` (one per sample and
         controller: the drawn values, the metrics, status and error) and of
         ``robustness_summary.csv`` (one per controller); None without one.
+    robustness_envelope : list of dict or None
+        The rows of ``robustness_envelope.csv`` (per controller and grid time, the
+        percentiles of ``e1`` over the samples) when the study computed the envelope
+        (``uncertainty.figures`` has ``envelope``); else None.
     """
 
     def __init__(self, run):
@@ -171,7 +175,7 @@ class Result:
         self.run_dir = Path(run.run_dir) if run.run_dir is not None else None
         self._built = run.built
         study, self._study_columns = run.robustness, {}
-        self.robustness = self.robustness_summary = None
+        self.robustness = self.robustness_summary = self.robustness_envelope = None
         if study is not None:  # every column of the files in every row, in their order
             from ffntsm_cli.app.robustness_summary import summary_columns
 
@@ -181,6 +185,11 @@ class Result:
                 [{c: row.get(c) for c in self._study_columns[name]} for row in rows]
                 for name, rows in (("robustness", study.rows),
                                    ("robustness_summary", study.summary)))
+        if study is not None and study.envelope is not None:
+            from ffntsm_cli.app.robustness_envelope import COLUMNS, envelope_rows
+
+            self._study_columns["robustness_envelope"] = list(COLUMNS)
+            self.robustness_envelope = envelope_rows(study.grid, study.envelope)
 
     @property
     def ok(self) -> bool:
@@ -203,7 +212,7 @@ class Result:
         Parameters
         ----------
         what : {"metrics", "table2", "table3", "trajectories", "robustness", \
-                "robustness_summary"}
+                "robustness_summary", "robustness_envelope"}
             ``metrics``: one row per controller indexed by ``label`` (``metrics.csv``).
             ``table2``, ``table3``: the paper's Table 2 (convergence time and bound) or
             Table 3 (TV (41) and control effort), ours beside the paper's, indexed by
@@ -213,7 +222,8 @@ class Result:
             signals (long format: one row per controller and sample).
             ``robustness``, ``robustness_summary``: the Monte Carlo study's rows (an
             experiment with ``uncertainty:``), as in ``robustness.csv`` and
-            ``robustness_summary.csv``.
+            ``robustness_summary.csv``; ``robustness_envelope``: the envelope of ``e1``, as
+            in ``robustness_envelope.csv``.
 
         Returns
         -------
@@ -223,7 +233,8 @@ class Result:
         ------
         ValueError
             For another ``what``, a paper table of an experiment without
-            ``paper: simulation2``, or a study's table of one without ``uncertainty:``.
+            ``paper: simulation2``, or a study's table of one without ``uncertainty:`` (or
+            the envelope of a study that did not compute it).
         ModuleNotFoundError
             Without pandas, as :meth:`Response.to_pandas`.
         """
@@ -242,14 +253,17 @@ class Result:
                 return pd.DataFrame(columns=["label", "t"])
             frame = pd.concat(frames, ignore_index=True)
             return frame[["label", *[c for c in frame.columns if c != "label"]]]
-        if what in ("robustness", "robustness_summary"):
+        if what in ("robustness", "robustness_summary", "robustness_envelope"):
             rows = getattr(self, what)
             if rows is None:
-                raise ValueError(f"{what} is the Monte Carlo study's table; this experiment has "
-                                 "no uncertainty: section")
+                why = ("this study did not compute the envelope (uncertainty.figures has no "
+                       "envelope, or the integrator is adaptive)" if self.robustness is not None
+                       else "this experiment has no uncertainty: section")
+                raise ValueError(f"{what} is the Monte Carlo study's table; {why}")
             return pd.DataFrame(rows, columns=self._study_columns[what])
         raise ValueError(f"unknown table {what!r}; use 'metrics', 'table2', 'table3', "
-                         "'trajectories', 'robustness' or 'robustness_summary'")
+                         "'trajectories', 'robustness', 'robustness_summary' or "
+                         "'robustness_envelope'")
 
     def _paper_table(self, what: str) -> tuple[list[dict], list[str]]:
         """The rows and columns of ``table2.csv`` or ``table3.csv`` (the same calls)."""
