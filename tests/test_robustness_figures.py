@@ -164,6 +164,9 @@ def test_workers_and_chunks_do_not_change_the_envelope(study, tmp_path):
 @pytest.mark.parametrize(("figures", "message"), [
     ("{box: box.jpg}", "'box.jpg' is not a figure file name"),
     ("{violin: v.png}", "box"),
+    ("{box: tracking_error.png}", "figures/tracking_error.png is written by "
+                                  "output.figures.tracking_error too"),
+    ("{box: a.png, cdf: a.png}", "figures/a.png is written by uncertainty.figures.box too"),
 ])
 def test_bad_figures_are_one_line_naming_the_field(tmp_path, figures, message):
     cfg = write(tmp_path, BASE + "uncertainty:\n  samples: 5\n  vary: {plant.m: relative(0.2)}"

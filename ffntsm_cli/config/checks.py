@@ -190,6 +190,32 @@ def label_problems(labels: list) -> list[tuple[tuple, str]]:
 
 #: The checks across fields of an experiment: the fields each one reads, and the check
 #: (a function of an object with those attributes, returning ``(path, message)`` pairs).
+def _written_names(fname: str, fmt) -> list[str]:
+    """The files a figure named ``fname`` writes: it, and its stem in ``output.format``."""
+    stem, _, ext = fname.rpartition(".")
+    return [fname] + ([f"{stem}.{fmt}"] if fmt and ext.lower() != fmt else [])
+
+
+def _study_figure_problems(experiment) -> list[tuple[tuple, str]]:
+    """The study's figures (``uncertainty.figures``) write files of their own: none of them
+    is a file of ``output.figures`` or of another study figure (one would replace the other)."""
+    if experiment.uncertainty is None:
+        return []
+    fmt = experiment.output.format
+    taken = {n: f"output.figures.{k}" for k, f in experiment.output.figures.items()
+             for n in _written_names(f, fmt)}
+    problems = []
+    for kind, fname in experiment.uncertainty.figures.items():
+        names = _written_names(fname, fmt)
+        clash = next((n for n in names if n in taken), None)
+        if clash is not None:
+            problems.append((("uncertainty", "figures", kind),
+                             f"figures/{clash} is written by {taken[clash]} too: give this "
+                             "figure another name"))
+        taken.update({n: f"uncertainty.figures.{kind}" for n in names})
+    return problems
+
+
 CROSS_CHECKS = (
     (("plant", "initial_state"), _initial_state_problems),
     (("metrics", "simulation"), _sampling_problems),
@@ -200,6 +226,7 @@ CROSS_CHECKS = (
     (("controllers", "simulation"), _stateful_problems),
     (("control", "actuator", "sensor", "simulation", "evidence"), _control_problems),
     (("uncertainty", "plant", "initial_state", "simulation", "cases"), _uncertainty_problems),
+    (("uncertainty", "output"), _study_figure_problems),
 )
 
 
