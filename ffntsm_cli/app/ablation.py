@@ -183,8 +183,9 @@ def run_ablation(experiment, data: dict, executor="process", workers=None, sched
                 and study.samples == default):
             run = study
         elif "uncertainty" in kept:
-            run = run_study(plan_study(exp_c, doc, chunk_size), exp_c, executor, workers,
-                            scheduler, bar)
+            planned = plan_study(exp_c, doc, chunk_size)
+            planned.grid = None  # the ablation's tables need no envelope of e1
+            run = run_study(planned, exp_c, executor, workers, scheduler, bar)
         else:
             n = default if _noisy(exp_c) else 1
             run = run_study(_repeated(exp_c, doc, n), exp_c, executor, workers, scheduler, bar)

@@ -234,7 +234,7 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
             if study is not None:
                 from ffntsm_cli.app.robustness import write_study
 
-                write_study(tmp, study)
+                write_study(tmp, study, experiment)
             if ablation is not None:
                 from ffntsm_cli.report.ablation_doc import write_ablation
 
