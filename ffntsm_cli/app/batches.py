@@ -23,6 +23,13 @@ MAX_CHUNK = 1000
 #: compiled kernel, against a few milliseconds of overhead per task (validating the config,
 #: building the plugins, returning the rows).
 TASK_STEPS = 2**20
+#: Bytes of record a batch with ``metrics.chattering`` holds at once (:func:`_recorded_rows`):
+#: the energy share needs each trajectory's input, so such a batch runs with a record, this
+#: much at a time.
+RECORD_BYTES = 64 * 2**20
+#: Float columns per recorded sample that :data:`RECORD_BYTES` budgets for (time, the six
+#: signals, the applied input, two measured states and two controller states).
+RECORD_COLUMNS = 12
 
 
 # --------------------------------------------------------------------------------------------
@@ -60,6 +67,7 @@ class _Column:
 
     def __init__(self, traj, i: int):
         self.t, self.dt, self._traj, self._i = traj.t, traj.dt, traj, i
+        self.u_applied = traj.u_applied
 
     def column(self, name: str):
         return np.ascontiguousarray(self._traj.column(name, self._i))
@@ -95,10 +103,10 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
     sim, m = experiment.simulation, experiment.metrics
     memo = _Memo(controller)
 
-    def run(states, tids=None, **kw):
+    def run(states, tids=None, block=parameters, **kw):
         return simulate(plant, controller, reference, disturbance,
                         np.asarray(states, dtype=float), experiment.run_options(**kw), model=model,
-                        parameters=parameters, trajectories=tids)
+                        parameters=block, trajectories=tids)
 
     if sim.integrator == "adaptive":
         if parameters is not None:
@@ -109,10 +117,34 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
                     for i in range(len(states))]
 
         return _rows_or_split(recorded, x0, lambda exc: metric_row(memo, error=exc))
+    if m.chatter:  # the energy share needs the input's record
+        return _recorded_rows(experiment, memo, run, x0, parameters, trajectories)
     summary = run(x0, trajectories, record=False, threshold=m.threshold,
                   sample_step=m.sample_step, window=m.window)
     return [metric_row(memo, summary.metrics(i, m.mode), summary.error(i))
             for i in range(len(x0))]
+
+
+def _recorded_rows(experiment, memo, run, x0, parameters, trajectories) -> list[dict]:
+    """Rows of a batch run with a record, in chunks of at most :data:`RECORD_BYTES` of it:
+    every metric from the record, as for metrics.csv, the chattering columns included."""
+    sim = experiment.simulation
+    per = (sim.steps // sim.record_every + 2) * RECORD_COLUMNS * 8
+    size = max(1, RECORD_BYTES // per)
+    n = len(x0)
+    tids = np.arange(n) if trajectories is None else np.asarray(trajectories, dtype=np.int64)
+
+    def recorded(idx):
+        block = None if parameters is None else parameters.take(idx)
+        traj = run(np.asarray(x0, dtype=float)[idx], tids[idx], block=block)
+        return [metric_rows(experiment, [memo], {memo.label: _Column(traj, i)}, {})[0]
+                for i in range(len(idx))]
+
+    failed = lambda exc: metric_rows(experiment, [memo], {}, {memo.label: exc})[0]  # noqa: E731
+    rows = []
+    for lo in range(0, n, size):
+        rows += _rows_or_split(recorded, np.arange(lo, min(n, lo + size)), failed)
+    return rows
 
 
 def _rows_or_split(run, x0, failed) -> list[dict]:

@@ -40,7 +40,7 @@ from pydantic import ValidationError
 
 from ffntsm_cli.app.batches import _Memo, _signals, batch_rows, chunk_size_for
 from ffntsm_cli.app.cases import nominal_model
-from ffntsm_cli.app.metric_rows import metric_row
+from ffntsm_cli.app.metric_rows import metric_columns, metric_row
 from ffntsm_cli.app.robustness_summary import summarise, summary_columns
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.loader import Source
@@ -85,11 +85,12 @@ class Study:
     rows: list[dict[str, Any]] = field(default_factory=list)
     summary: list[dict[str, Any]] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    metric_columns: list[str] = field(default_factory=lambda: list(METRIC_COLUMNS))
 
     @property
     def columns(self) -> list[str]:
-        """The columns of robustness.csv."""
-        return ["sample", *self.paths, *METRIC_COLUMNS]
+        """The columns of robustness.csv (those of metrics.csv after the drawn values)."""
+        return ["sample", *self.paths, *self.metric_columns]
 
 
 def _sample_plant(experiment, plant_fields: dict) -> tuple[dict | None, str | None]:
@@ -157,7 +158,8 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
              for j in range(len(experiment.controllers))
              for lo in range(0, len(good), size)]
     return Study(names, draws.values, draws.redraws, tasks, invalid, spec.samples,
-                 [c.label for c in experiment.controllers], experiment.metrics.effort)
+                 [c.label for c in experiment.controllers], experiment.metrics.effort,
+                 metric_columns=metric_columns(experiment.metrics))
 
 
 def run_task(task: dict) -> list[dict]:
@@ -226,7 +228,8 @@ def run_study(study: Study, experiment, executor="process", workers: int | None 
     memos = [_Memo(registry.create(registry.CONTROLLERS, c)) for c in experiment.controllers]
     for k, why in study.invalid.items():
         for j, memo in enumerate(memos):
-            results[(k, j)] = {**metric_row(memo, error=why), "status": "invalid"}
+            results[(k, j)] = {**dict.fromkeys(study.metric_columns, np.nan),
+                               **metric_row(memo, error=why), "status": "invalid"}
     remaining = {k: n_ctrl for t in study.tasks for k in t["samples"]}
     done = n - len(remaining)
     own = not isinstance(executor, Executor)

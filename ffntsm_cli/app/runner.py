@@ -16,13 +16,12 @@ from typing import TYPE_CHECKING, Any
 
 from ffntsm_cli.app import evidence, paper_runs
 from ffntsm_cli.app.cases import Built, build
-from ffntsm_cli.app.metric_rows import metric_row, metric_rows
+from ffntsm_cli.app.metric_rows import metric_columns, metric_row, metric_rows
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.config import load_experiment, resolved_yaml
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
-from ffntsm_cli.model.metrics import METRIC_COLUMNS
 from ffntsm_cli.report.base import RunOutputs
 from ffntsm_cli.report.manifest import write_manifest
 from ffntsm_cli.report.tables import write_csv, write_timeseries
@@ -109,7 +108,7 @@ def write_outputs(tmp: Path, experiment, built: Built, trajs, rows) -> None:
     (:mod:`ffntsm_cli.report.base`), in the order of their names, after the analyses they need
     (:data:`ANALYSES`) have run, each once.
     """
-    write_csv(tmp / "metrics.csv", METRIC_COLUMNS, rows)
+    write_csv(tmp / "metrics.csv", metric_columns(experiment.metrics), rows)
     if experiment.output.timeseries:
         (tmp / "timeseries").mkdir()
         for label, tr in trajs.items():

@@ -47,6 +47,7 @@ from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the s
     chunk_size_for,
 )
 from ffntsm_cli.app.cases import nominal_model
+from ffntsm_cli.app.metric_rows import metric_columns
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.app.sweep_points import Group, load_sweep, parse_over, prepare
 from ffntsm_cli.config import resolved_yaml, validate_data
@@ -54,7 +55,6 @@ from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.models import SweepConfig
 from ffntsm_cli.config.sweep_grammar import Axis, axes_of, expand
 from ffntsm_cli.model import registry
-from ffntsm_cli.model.metrics import METRIC_COLUMNS
 from ffntsm_cli.report.manifest import write_manifest
 from ffntsm_cli.report.tables import write_csv
 
@@ -307,7 +307,7 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     if own:
         ex.close()
     simulated = time.perf_counter()
-    columns = ["point", *(a.key for a in axes), *METRIC_COLUMNS]
+    columns = ["point", *(a.key for a in axes), *metric_columns(experiment.metrics)]
     table = []
     for k, values in enumerate(points):
         head = {"point": k, **{a.key: v for a, v in zip(axes, values, strict=True)}}

@@ -83,10 +83,30 @@ def _sampling_problems(experiment) -> list[tuple[tuple, str]]:
                     f"the recorded spacing simulation.dt * simulation.record_every = "
                     f"{spacing:g}")
             problems.append((("metrics", "sample_step"), f"must be a whole multiple of {what}"))
+    problems += _cutoff_problems(m, sim)
     if m.window is not None and m.window[1] > sim.t_final + 1e-12:
         problems.append((("metrics", "window"),
                          f"must end at or before simulation.t_final = {sim.t_final:g}"))
     return problems
+
+
+def _cutoff_problems(m, sim) -> list[tuple[tuple, str]]:
+    """The chattering cut-off below the Nyquist frequency of the samples it is computed on
+    (``sample_step`` apart, else the record's ``dt * record_every``)."""
+    chattering = getattr(m, "chattering", False) or getattr(m, "chatter_cutoff_hz", None)
+    if not chattering:
+        return []
+    spacing = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
+    nyquist = 0.5 / spacing
+    if m.cutoff_hz < nyquist * (1 - 1e-12):
+        return []
+    which = ("metrics.sample_step" if m.sample_step is not None else "simulation.dt"
+             if sim.record_every == 1 else "simulation.dt * simulation.record_every")
+    told = (f"got {m.cutoff_hz:g}" if m.chatter_cutoff_hz is not None else
+            f"the default {m.cutoff_hz:g} Hz is not: set it")
+    return [(("metrics", "chatter_cutoff_hz"),
+             f"must be in (0, {nyquist:g}) Hz, below the Nyquist frequency 1/(2 * {which}) "
+             f"= 1/(2 * {spacing:g} s) of the samples ({told})")]
 
 
 def _order(plant) -> str:

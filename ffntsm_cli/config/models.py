@@ -22,13 +22,14 @@ from ffntsm_cli.engine.options import DELAY_MAX, SimulationOptions
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.actuator import ActuatorParams
 from ffntsm_cli.model.budgets import ADAPTIVE_MAX_STEPS, MIN_RTOL
+from ffntsm_cli.model.chattering import DEFAULT_CUTOFF_HZ
 from ffntsm_cli.model.errors import ExpressionError
 from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import check_disturbance, check_expression, reference_texts
 
 __all__ = ["FieldErrors", "InitialState", "experiment_model"]
 
-FigureKind = Literal["tracking_error", "states", "phase", "control"]
+FigureKind = Literal["tracking_error", "states", "phase", "control", "spectrum"]
 #: Minimum number of steps a horizon must hold.
 MIN_STEPS = 10
 #: Most steps a single run may take (guards against dt typos such as 1e-9).
@@ -162,6 +163,11 @@ class MetricsConfig(Strict):
     (default: every recorded sample; a whole multiple of ``dt * record_every``) inside
     ``window`` (default: the whole run).
     ``effort`` names the definition that the paper tables use; both are always in metrics.csv.
+    ``chattering`` adds the chattering columns (:data:`~ffntsm_cli.model.chattering.
+    CHATTER_METRICS`) on the same samples; ``chatter_cutoff_hz`` (setting it implies
+    ``chattering``; default :data:`~ffntsm_cli.model.chattering.DEFAULT_CUTOFF_HZ`) is the
+    cut-off of their energy share, below the Nyquist frequency of those samples
+    (docs/robustness.md#chattering-measured). Both off, the resolved config leaves them out.
     """
 
     threshold: positive("threshold", "metrics") = 0.01
@@ -169,6 +175,27 @@ class MetricsConfig(Strict):
     sample_step: positive("sample_step", "metrics") | None = None
     window: tuple[Number, Number] | None = None
     effort: Literal["l2_samples", "l2_integral"] = "l2_samples"
+    chattering: bool = False
+    chatter_cutoff_hz: positive("chatter_cutoff_hz", "metrics") | None = None
+
+    @property
+    def chatter(self) -> bool:
+        """True when the chattering columns are asked for (either field set)."""
+        return self.chattering or self.chatter_cutoff_hz is not None
+
+    @property
+    def cutoff_hz(self) -> float:
+        """The cut-off of the energy share, Hz (the default when not set)."""
+        return DEFAULT_CUTOFF_HZ if self.chatter_cutoff_hz is None else self.chatter_cutoff_hz
+
+    @model_serializer(mode="wrap")
+    def _without_chattering_off(self, handler):
+        data = handler(self)
+        if not self.chattering:  # configs without the option resolve exactly as before
+            data.pop("chattering", None)
+        if self.chatter_cutoff_hz is None:
+            data.pop("chatter_cutoff_hz", None)
+        return data
 
     @field_validator("window")
     @classmethod

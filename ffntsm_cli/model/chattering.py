@@ -11,8 +11,11 @@
   15(2), 1967).
 * :func:`time_at_limit`: the share of time the input sits at the actuator's limit.
 
-Each returns ``nan`` for a record of fewer than two samples. Overview:
-docs/robustness.md#chattering-measures.
+Each returns ``nan`` for a record of fewer than two samples. :func:`chatter_metrics` gives
+the four columns of metrics.csv (:data:`CHATTER_METRICS`, ``metrics.chattering``) on the
+samples that TV and effort use, and :func:`power_spectrum` the PSD behind the share (the
+``spectrum`` figure). Overview: docs/robustness.md#chattering-measures and
+docs/robustness.md#chattering-measured.
 """
 
 from __future__ import annotations
@@ -21,6 +24,25 @@ import math
 
 import numpy as np
 from scipy import signal
+
+from ffntsm_cli.model.metrics import Metric, sample_indices
+
+#: The chattering columns of metrics.csv (after the response metrics, with
+#: ``metrics.chattering``), computed on the applied input (docs/robustness.md).
+CHATTER_METRICS: tuple[Metric, ...] = (
+    Metric("tv_per_s", "[u] s^-1", "total variation (41) of the applied input per second"),
+    Metric("mean_abs_dudt", "[u] s^-1", "mean |du/dt| of the applied input over the intervals"),
+    Metric("hf_share", "", "share of the applied input's energy above metrics.chatter_cutoff_hz "
+                           "(Welch PSD)"),
+    Metric("at_limit_share", "", "share of time the applied input is at actuator.limit "
+                                 "(empty without a limit)"),
+)
+#: The names of :data:`CHATTER_METRICS`, in order.
+CHATTER_NAMES: tuple[str, ...] = tuple(m.name for m in CHATTER_METRICS)
+#: Cut-off frequency of :func:`energy_share_above` when ``metrics.chatter_cutoff_hz`` is not
+#: set, Hz: ten times the 1 Hz scale of a closed loop that converges in about a second, and
+#: far below the 500 Hz Nyquist frequency of a 1 ms record.
+DEFAULT_CUTOFF_HZ = 10.0
 
 #: Frequency bins of Welch's estimate per cut-off frequency at least (the default segment).
 BINS_PER_CUTOFF = 8
@@ -118,12 +140,38 @@ def energy_share_above(u, dt: float, cutoff_hz: float, nperseg: int | None = Non
         return math.nan
     if cutoff_hz >= 0.5 / dt:
         return 0.0
-    n = default_nperseg(u.size, dt, cutoff_hz) if nperseg is None else int(nperseg)
-    f, p = signal.welch(u - np.mean(u), fs=1.0 / dt, nperseg=n, detrend=False)
+    f, p = power_spectrum(u, dt, cutoff_hz, nperseg)
     total = float(np.sum(p))
     if total == 0.0:
         return 0.0
     return float(np.sum(p[f > cutoff_hz]) / total)
+
+
+def power_spectrum(u, dt: float, cutoff_hz: float, nperseg: int | None = None):
+    """Welch's one-sided power spectral density of ``u - mean(u)``, as
+    :func:`energy_share_above` computes it.
+
+    Parameters
+    ----------
+    u : array_like
+        The input, sampled every ``dt`` seconds (at least two samples).
+    dt : float
+        Sample period, s.
+    cutoff_hz : float
+        The cut-off that sizes the segment (:func:`default_nperseg`), Hz.
+    nperseg : int, optional
+        Welch's segment length.
+
+    Returns
+    -------
+    (f, psd) : tuple of ndarray
+        Frequencies ``k/(nperseg dt)`` in Hz and the density in units of u^2/Hz (Hann window,
+        half-overlapping segments, no detrending of the segments); ``sum(psd) * df`` is the
+        variance of ``u`` (the one-sided estimate's bins at 0 and Nyquist counted once).
+    """
+    u = np.asarray(u, dtype=float)
+    n = default_nperseg(u.size, dt, cutoff_hz) if nperseg is None else int(nperseg)
+    return signal.welch(u - np.mean(u), fs=1.0 / dt, nperseg=n, detrend=False)
 
 
 def time_at_limit(u, t, limit: float, rtol: float = 1e-9) -> float:
@@ -153,3 +201,81 @@ def time_at_limit(u, t, limit: float, rtol: float = 1e-9) -> float:
         return math.nan
     at = np.abs(u[:-1]) >= limit * (1.0 - rtol)
     return float(np.sum(np.diff(t) * at) / (t[-1] - t[0]))
+
+
+def applied_input(tr) -> np.ndarray:
+    """The input the plant received in a record: ``u_applied`` when the loop recorded it
+    (sampling, delay, actuator, sensor), else ``u`` (the ideal loop, where the two are one).
+
+    ``tr`` is a :class:`~ffntsm_cli.engine.results.Trajectory` or anything with its
+    ``column(name)`` and ``u_applied``.
+    """
+    return tr.column("u_applied") if getattr(tr, "u_applied", None) is not None \
+        else tr.column("u")
+
+
+def chatter_samples(t, u, dt: float, sample_step: float | None = None,
+                    window: tuple[float, float] | None = None):
+    """The samples the chattering measures use: those of TV and effort, ``sample_step``
+    apart inside ``window`` (:func:`~ffntsm_cli.model.metrics.sample_indices`).
+
+    Returns
+    -------
+    (t, u, step) : tuple
+        Their times and values, and their spacing, s.
+    """
+    t = np.asarray(t, dtype=float)
+    idx = sample_indices(t, dt, sample_step, window)
+    step = dt if sample_step is None else sample_step
+    return t[idx], np.asarray(u, dtype=float)[idx], step
+
+
+def input_spectrum(t, u, dt: float, cutoff_hz: float, sample_step: float | None = None,
+                   window: tuple[float, float] | None = None):
+    """:func:`power_spectrum` of the samples of :func:`chatter_samples` (the ``spectrum``
+    figure): the PSD whose share above ``cutoff_hz`` is ``hf_share``.
+
+    Returns
+    -------
+    (f, psd) : tuple of ndarray
+        Hz and units of u^2/Hz; empty for fewer than two samples.
+    """
+    _, us, step = chatter_samples(t, u, dt, sample_step, window)
+    if us.size < 2:
+        return np.empty(0), np.empty(0)
+    return power_spectrum(us, step, cutoff_hz)
+
+
+def chatter_metrics(t, u, dt: float, *, cutoff_hz: float, limit: float | None = None,
+                    sample_step: float | None = None,
+                    window: tuple[float, float] | None = None) -> dict[str, float | None]:
+    """The chattering columns of one trajectory (:data:`CHATTER_METRICS`).
+
+    Every measure uses the samples of TV and effort (:func:`chatter_samples`), so that
+    ``tv_per_s`` is the ``tv`` of those samples divided by their duration when ``u`` is the
+    signal ``tv`` measures.
+
+    Parameters
+    ----------
+    t, u : ndarray
+        Recorded time and input (:func:`applied_input`).
+    dt : float
+        Spacing of the record.
+    cutoff_hz : float
+        Cut-off of :func:`energy_share_above`, Hz.
+    limit : float, optional
+        ``actuator.limit``; without it ``at_limit_share`` is None (an empty cell).
+    sample_step, window : optional
+        As for :func:`~ffntsm_cli.model.metrics.compute_metrics`.
+
+    Returns
+    -------
+    dict
+        ``tv_per_s`` and ``mean_abs_dudt`` (units of u per second), ``hf_share`` and
+        ``at_limit_share`` (in ``[0, 1]``).
+    """
+    ts, us, step = chatter_samples(t, u, dt, sample_step, window)
+    share = energy_share_above(us, step, cutoff_hz) if us.size >= 2 else math.nan
+    return {"tv_per_s": tv_per_second(us, ts), "mean_abs_dudt": mean_abs_rate(us, ts),
+            "hf_share": share,
+            "at_limit_share": None if limit is None else time_at_limit(us, ts, limit)}

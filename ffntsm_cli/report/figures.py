@@ -5,7 +5,8 @@ through pyplot's global state, in the shared style of :mod:`ffntsm_cli.report.st
 margins are fixed in inches (:func:`fixed_margins`) rather than computed by a layout engine:
 constrained layout measured every tick label again and took about 40% of the rendering time.
 Legends sit above the axes (outside the data); Figure 3 has a zoom inset on the steady state
-and Figure 6 one on a :data:`ZOOM_SECONDS` window of each input.
+and Figure 6 one on a :data:`ZOOM_SECONDS` window of each input. The ``spectrum`` figure is
+the PSD of each input on log-log axes (:func:`spectrum_figure`).
 
 The format of a file follows its name (:data:`FORMATS`); PNG files are written at
 ``output.dpi``, and ``output.format`` writes every figure once more in another format.
@@ -20,9 +21,18 @@ from pathlib import Path
 import numpy as np
 
 from ffntsm_cli.config.models import DEFAULT_DPI, FIGURE_FORMATS
+from ffntsm_cli.model import chattering
 from ffntsm_cli.report import plots
 from ffntsm_cli.report.base import Report, RunOutputs
-from ffntsm_cli.report.style import MARGINS, figure_style, fixed_margins, legend_above, new_figure
+from ffntsm_cli.report.style import (
+    LEGEND_ROW,
+    MARGINS,
+    REFERENCE_COLOR,
+    figure_style,
+    fixed_margins,
+    legend_above,
+    new_figure,
+)
 from ffntsm_cli.report.template import FigurePool
 
 PANEL = "abcdefghijklmnopqrstuvwxyz"
@@ -147,13 +157,66 @@ def control_figure(trajs, plant, title, *, dpi=DPI, decimate=True, pool=None):
     return fig
 
 
+#: Legend entries per row of the spectrum figure.
+SPECTRUM_LEGEND_COLUMNS = 4
+
+
+def spectrum_figure(trajs, plant, controllers, *, metrics=None, dpi=DPI):
+    """The PSD of each controller's input on one log-log axis, the cut-off marked.
+
+    The density is :func:`ffntsm_cli.model.chattering.input_spectrum` of the applied input
+    (:func:`~ffntsm_cli.model.chattering.applied_input`) on the samples of TV and effort
+    (``metrics.sample_step``, ``metrics.window``): the spectrum whose share above
+    ``metrics.chatter_cutoff_hz`` is the ``hf_share`` column of metrics.csv.
+
+    Parameters
+    ----------
+    trajs : list of Trajectory
+        Successful runs.
+    plant : Plant
+        For the input's unit.
+    controllers : dict
+        Label -> display name.
+    metrics : MetricsConfig, optional
+        The cut-off, sample step and window (default: the cut-off
+        :data:`~ffntsm_cli.model.chattering.DEFAULT_CUTOFF_HZ`, every sample).
+    dpi : float
+        Resolution.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    cutoff = chattering.DEFAULT_CUTOFF_HZ if metrics is None else metrics.cutoff_hz
+    step = None if metrics is None else metrics.sample_step
+    window = None if metrics is None else metrics.window
+    entries = len(trajs) + 1
+    ncol = min(entries, SPECTRUM_LEGEND_COLUMNS)
+    rows = math.ceil(entries / ncol)
+    fig = new_figure((6.5, 3.6 + LEGEND_ROW * (rows - 1)), dpi)
+    ax = fig.subplots()
+    fixed_margins(fig, 1, 1, {**MARGINS, "top": 0.15 + LEGEND_ROW * rows})
+    unit = plant.units[2]
+    applied = any(getattr(tr, "u_applied", None) is not None for tr in trajs)
+    handles = []
+    for i, tr in enumerate(trajs):
+        f, psd = chattering.input_spectrum(tr.t, chattering.applied_input(tr), tr.dt, cutoff,
+                                           step, window)
+        handles += plots.plot_spectrum(ax, f, psd, label=controllers.get(tr.label, tr.label),
+                                       unit=unit, style=i, applied=applied)
+    handles.append(ax.axvline(cutoff, color=REFERENCE_COLOR, lw=0.8, ls=":",
+                              label=f"cut-off {cutoff:g} Hz"))
+    legend_above(fig, handles, ncol, by_rows=True)
+    return fig
+
+
 def build(kind: str, trajs, plant, controllers: dict[str, str], *, dpi: float = DPI,
-          decimate: bool = True, pool: FigurePool | None = None):
+          decimate: bool = True, pool: FigurePool | None = None, metrics=None):
     """The Figure of a given kind.
 
     Parameters
     ----------
-    kind : {"tracking_error", "states", "phase", "control"}
+    kind : {"tracking_error", "states", "phase", "control", "spectrum"}
         Which figure.
     trajs : list of Trajectory
         Successful runs.
@@ -168,6 +231,8 @@ def build(kind: str, trajs, plant, controllers: dict[str, str], *, dpi: float = 
     pool : FigurePool, optional
         Where the panel figures come from (a figure given back to it after saving is reused
         by the next one of the same grid); default: a new figure.
+    metrics : MetricsConfig, optional
+        The ``metrics:`` section (the spectrum's cut-off, sample step and window).
 
     Returns
     -------
@@ -178,6 +243,8 @@ def build(kind: str, trajs, plant, controllers: dict[str, str], *, dpi: float = 
 
     if kind == "tracking_error":
         return tracking_error_figure(trajs, plant, controllers, dpi=dpi, decimate=decimate)
+    if kind == "spectrum":
+        return spectrum_figure(trajs, plant, controllers, metrics=metrics, dpi=dpi)
     if kind == "control":
         return control_figure(trajs, plant, title, dpi=dpi, decimate=decimate, pool=pool)
     if kind == "states":
@@ -303,8 +370,10 @@ def save_for(fig, directory: Path, fname: str, output) -> list[str]:
     return names
 
 
-def write_figures(directory: Path, output, trajs, plant, names, *, decimate: bool = True):
-    """Write the figures of ``output`` (``figures``, ``dpi``, ``format``) into ``directory``.
+def write_figures(directory: Path, output, trajs, plant, names, *, decimate: bool = True,
+                  metrics=None):
+    """Write the figures of ``output`` (``figures``, ``dpi``, ``format``) into ``directory``
+    (``metrics``: the ``metrics:`` section, for the spectrum).
 
     Each figure is built once and saved in every format asked for; figures with the same grid
     of panels are drawn into the same figure, one after the other
@@ -313,7 +382,8 @@ def write_figures(directory: Path, output, trajs, plant, names, *, decimate: boo
     pool = FigurePool()
     with figure_style():
         for kind, fname in output.figures.items():
-            fig = build(kind, trajs, plant, names, dpi=output.dpi, decimate=decimate, pool=pool)
+            fig = build(kind, trajs, plant, names, dpi=output.dpi, decimate=decimate, pool=pool,
+                        metrics=metrics)
             save_for(fig, directory, fname, output)
             pool.release(fig)
 
@@ -321,7 +391,7 @@ def write_figures(directory: Path, output, trajs, plant, names, *, decimate: boo
 class FiguresReport(Report):
     """The figures named in ``output.figures`` (the layouts of the paper's Figures 3-6)."""
 
-    writes = ("figures/<output.figures>: tracking error, states, phase, control "
+    writes = ("figures/<output.figures>: tracking error, states, phase, control, spectrum "
               "(.png at output.dpi, .pdf or .svg; output.format: one more format)")
 
     @classmethod
@@ -335,4 +405,5 @@ class FiguresReport(Report):
             return
         (run.directory / "figures").mkdir()
         names = {c.label: c.label for c in run.controllers}
-        write_figures(run.directory / "figures", run.experiment.output, ok, run.plant, names)
+        write_figures(run.directory / "figures", run.experiment.output, ok, run.plant, names,
+                      metrics=run.experiment.metrics)

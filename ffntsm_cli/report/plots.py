@@ -170,6 +170,50 @@ def plot_control(ax, traj, *, unit: str = "", window=None, decimate: bool = True
     return [line]
 
 
+#: Axis label of frequency.
+FREQUENCY_LABEL = "$f$ (Hz)"
+
+
+def spectrum_label(unit: str = "", applied: bool = False) -> str:
+    """The y label of a PSD of the input: ``PSD of $u$ (N$^2$/Hz)`` (``1/Hz`` without a
+    unit), ``$u_\\mathrm{applied}$`` when it is the applied input of a realistic loop."""
+    name = "$u_\\mathrm{applied}$" if applied else "$u$"
+    return f"PSD of {name} ({unit}$^2$/Hz)" if unit else f"PSD of {name} (1/Hz)"
+
+
+def plot_spectrum(ax, f, psd, *, label=None, unit: str = "", style=0, applied: bool = False):
+    """A power spectral density on log-log axes (the bins at ``f > 0`` with ``psd > 0``).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    f, psd : array_like
+        Frequencies (Hz) and density (units of u^2/Hz),
+        :func:`ffntsm_cli.model.chattering.input_spectrum`.
+    label : str, optional
+        Legend entry.
+    unit : str
+        Unit of the input.
+    style : int
+        Index into :func:`~ffntsm_cli.report.style.line_style`.
+    applied : bool
+        The density is the applied input's (the y label says so).
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+    """
+    f, psd = np.asarray(f, dtype=float), np.asarray(psd, dtype=float)
+    keep = (f > 0) & (psd > 0) & np.isfinite(psd)
+    (line,) = ax.plot(f[keep], psd[keep], lw=0.9, label=label, **line_style(style))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(FREQUENCY_LABEL)
+    ax.set_ylabel(spectrum_label(unit, applied))
+    return [line]
+
+
 def zoom_inset(ax, bounds, xlim, ylim, *, connect: bool = True):
     """An inset axes of ``ax`` showing ``xlim`` x ``ylim``, its region marked on ``ax``.
 
