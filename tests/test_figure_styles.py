@@ -68,8 +68,28 @@ def _sweep_map():
     return sweep_figure(rows, ["a", "b"], "convergence_time", ["p", "q"])
 
 
+class _Record:
+    """What :func:`ffntsm_cli.report.figures.spectrum_figure` reads of a Trajectory."""
+
+    def __init__(self, label, u, dt=1e-3):
+        self.label, self.dt, self.u_applied = label, dt, None
+        self.t, self._u = np.arange(u.size) * dt, u
+
+    def column(self, name):
+        return {"u": self._u}[name]
+
+
+def _spectrum():
+    t = np.arange(8000) * 1e-3
+    rng = np.random.default_rng(1)
+    trajs = [_Record(f"c{i}", np.sin(2 * np.pi * 0.5 * t) + 10.0 ** -i * rng.normal(size=t.size))
+             for i in range(5)]
+    return F.spectrum_figure(trajs, SimpleNamespace(units=("rad", "rad/s", "N")),
+                             {tr.label: tr.label for tr in trajs})
+
+
 BUILDERS = {"figure 2": _convergence, "bound --plot": _settling, "evidence": _evidence,
-            "sweep line": _sweep, "sweep map": _sweep_map}
+            "sweep line": _sweep, "sweep map": _sweep_map, "spectrum": _spectrum}
 
 
 @pytest.mark.parametrize("name", list(BUILDERS))
@@ -96,10 +116,23 @@ def test_legends_and_titles_sit_outside_every_axes(name):
     ("bound --plot", "initial value $|z_0|$", "settling time $T(z_0)$ (s)"),
     ("evidence", "$|x_0|$", "settling time (s)"),
     ("sweep line", "a", "convergence_time (s)"),
+    ("spectrum", "$f$ (Hz)", "PSD of $u$ (N$^2$/Hz)"),
 ])
 def test_axis_labels_are_mathtext_with_units(name, xlabel, ylabel):
     ax = BUILDERS[name]().axes[0]
     assert (ax.get_xlabel(), ax.get_ylabel()) == (xlabel, ylabel)
+
+
+def test_the_spectrum_is_log_log_with_the_cut_off_marked():
+    """Both axes logarithmic, one curve per controller and the 10 Hz cut-off a vertical line
+    in the legend (5 curves and the cut-off: two legend rows of 4 above the axes)."""
+    fig = _spectrum()
+    ax = fig.axes[0]
+    assert (ax.get_xscale(), ax.get_yscale()) == ("log", "log")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert sorted(labels) == [f"c{i}" for i in range(5)] + ["cut-off 10 Hz"]
+    cut = [ln for ln in ax.get_lines() if ln.get_label() == "cut-off 10 Hz"]
+    assert len(cut) == 1 and list(cut[0].get_xdata()) == [10.0, 10.0]
 
 
 def test_curves_differ_in_dashes_as_well_as_colour():

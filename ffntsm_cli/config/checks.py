@@ -93,12 +93,11 @@ def _sampling_problems(experiment) -> list[tuple[tuple, str]]:
 def _cutoff_problems(m, sim) -> list[tuple[tuple, str]]:
     """The chattering cut-off below the Nyquist frequency of the samples it is computed on
     (``sample_step`` apart, else the record's ``dt * record_every``)."""
-    chattering = getattr(m, "chattering", False) or getattr(m, "chatter_cutoff_hz", None)
-    if not chattering:
+    if not m.chatter:
         return []
     spacing = m.sample_step if m.sample_step is not None else sim.dt * sim.record_every
     nyquist = 0.5 / spacing
-    if m.cutoff_hz < nyquist * (1 - 1e-12):
+    if 0 < m.cutoff_hz < nyquist * (1 - 1e-12):
         return []
     which = ("metrics.sample_step" if m.sample_step is not None else "simulation.dt"
              if sim.record_every == 1 else "simulation.dt * simulation.record_every")

@@ -176,7 +176,7 @@ class MetricsConfig(Strict):
     window: tuple[Number, Number] | None = None
     effort: Literal["l2_samples", "l2_integral"] = "l2_samples"
     chattering: bool = False
-    chatter_cutoff_hz: positive("chatter_cutoff_hz", "metrics") | None = None
+    chatter_cutoff_hz: Number | None = None  # in (0, Nyquist): config.checks._cutoff_problems
 
     @property
     def chatter(self) -> bool:

@@ -157,7 +157,7 @@ def control_figure(trajs, plant, title, *, dpi=DPI, decimate=True, pool=None):
     return fig
 
 
-#: Legend entries per row of the spectrum figure.
+#: Most legend entries per row of the spectrum figure.
 SPECTRUM_LEGEND_COLUMNS = 4
 
 
@@ -191,8 +191,8 @@ def spectrum_figure(trajs, plant, controllers, *, metrics=None, dpi=DPI):
     step = None if metrics is None else metrics.sample_step
     window = None if metrics is None else metrics.window
     entries = len(trajs) + 1
-    ncol = min(entries, SPECTRUM_LEGEND_COLUMNS)
-    rows = math.ceil(entries / ncol)
+    rows = math.ceil(entries / SPECTRUM_LEGEND_COLUMNS)
+    ncol = math.ceil(entries / rows)  # rows as full as they can be
     fig = new_figure((6.5, 3.6 + LEGEND_ROW * (rows - 1)), dpi)
     ax = fig.subplots()
     fixed_margins(fig, 1, 1, {**MARGINS, "top": 0.15 + LEGEND_ROW * rows})
