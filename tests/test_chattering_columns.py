@@ -283,3 +283,18 @@ uncertainty:
     for r in rows:
         values = [float(r[c]) for c in CHATTER_NAMES]
         assert all(math.isnan(v) for v in values) == (r["status"] == "failed")
+
+
+def test_a_sweep_writes_the_columns_too(tmp_path):
+    """``ffntsm sweep`` runs its batches with a record when the option is on: sweep.csv has
+    the columns, and without an actuator TV per second is the tv column over the 2 s."""
+    cfg = write(tmp_path, DI.replace("metrics: {threshold: 0.001}",
+                                     "metrics: {threshold: 0.001, chattering: true}"))
+    res = runner.invoke(app, ["sweep", str(cfg), "--over", "initial_state.x1=[1,3]",
+                              "--executor", "local", "--no-plot", "--out", str(tmp_path / "s")])
+    assert res.exit_code == 0, res.output
+    rows = read_csv(tmp_path / "s" / "sweep.csv")
+    assert len(rows) == 4 and set(CHATTER_NAMES) <= set(rows[0])
+    for r in rows:
+        assert float(r["tv_per_s"]) == pytest.approx(float(r["tv"]) / 2.0, rel=1e-12)
+        assert r["at_limit_share"] == ""
