@@ -298,3 +298,19 @@ def test_a_sweep_writes_the_columns_too(tmp_path):
     for r in rows:
         assert float(r["tv_per_s"]) == pytest.approx(float(r["tv"]) / 2.0, rel=1e-12)
         assert r["at_limit_share"] == ""
+
+
+def test_the_python_api_returns_the_columns(tmp_path):
+    """``ffntsm_cli.api.run`` in memory: each row and the DataFrame carry the columns, in
+    metrics.csv's order; without the option they are absent."""
+    import ffntsm_cli.api as api
+
+    pytest.importorskip("pandas")
+    on = api.run(write(tmp_path, DI), ["metrics.chattering=true"])
+    assert all(set(CHATTER_NAMES) <= set(row) for row in on.metrics)
+    frame = on.to_pandas("metrics")
+    at = METRIC_COLUMNS.index("note")
+    assert list(frame.columns) == [*METRIC_COLUMNS[1:at], *CHATTER_NAMES, *METRIC_COLUMNS[at:]]
+    off = api.run(write(tmp_path, DI, "off.yaml"))
+    assert not set(CHATTER_NAMES) & set(off.metrics[0])
+    assert list(off.to_pandas("metrics").columns) == METRIC_COLUMNS[1:]

@@ -146,9 +146,9 @@ class Result:
         The validated config.
     metrics : list of dict
         One row per controller in config order, the columns of ``metrics.csv``
-        (:data:`ffntsm_cli.model.metrics.METRIC_COLUMNS`, every one present: ``error`` is None for a
-        run that ran to the end); a failed run has status ``failed``, NaN metrics and its
-        error.
+        (:data:`ffntsm_cli.model.metrics.METRIC_COLUMNS`, and the chattering columns with
+        ``metrics.chattering``, every one present: ``error`` is None for a run that ran to the
+        end); a failed run has status ``failed``, NaN metrics and its error.
     trajectories : dict of str to Response
         Label -> response of every controller that ran to the end.
     failures : dict of str to SimulationError
@@ -162,10 +162,11 @@ class Result:
     """
 
     def __init__(self, run):
-        from ffntsm_cli.model.metrics import METRIC_COLUMNS
+        from ffntsm_cli.app.metric_rows import metric_columns
 
         self.experiment = run.experiment
-        self.metrics = [{**{c: row.get(c) for c in METRIC_COLUMNS}, **row} for row in run.rows]
+        columns = metric_columns(run.experiment.metrics)
+        self.metrics = [{**{c: row.get(c) for c in columns}, **row} for row in run.rows]
         self.trajectories = {label: Response(tr) for label, tr in run.trajectories.items()}
         self.failures = dict(run.failures)
         self.run_dir = Path(run.run_dir) if run.run_dir is not None else None
@@ -228,10 +229,11 @@ class Result:
             Without pandas, as :meth:`Response.to_pandas`.
         """
         pd = optional_import("pandas", "pandas", "Result.to_pandas()")
-        from ffntsm_cli.model.metrics import METRIC_COLUMNS
+        from ffntsm_cli.app.metric_rows import metric_columns
 
         if what == "metrics":
-            return pd.DataFrame(self.metrics, columns=METRIC_COLUMNS).set_index("label")
+            return pd.DataFrame(self.metrics, columns=metric_columns(self.experiment.metrics)
+                                ).set_index("label")
         if what in ("table2", "table3"):
             rows, columns = self._paper_table(what)
             return pd.DataFrame(rows, columns=columns).set_index("label")
