@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ffntsm_cli.app.metric_rows import metric_columns
 from ffntsm_cli.app.robustness import Study, plan_study, run_study
 from ffntsm_cli.app.robustness_summary import summarise
 from ffntsm_cli.config import validate_data
@@ -94,7 +95,7 @@ def _repeated(experiment, doc: dict, samples: int) -> Study:
               "plants": None, "x0": [x0] * (min(lo + size, samples) - lo)}
              for j in range(len(experiment.controllers)) for lo in range(0, samples, size)]
     return Study([], {}, {}, tasks, {}, samples, [c.label for c in experiment.controllers],
-                 experiment.metrics.effort)
+                 experiment.metrics.effort, metric_columns=metric_columns(experiment.metrics))
 
 
 def _median(values) -> float:

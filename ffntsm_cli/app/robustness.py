@@ -44,7 +44,7 @@ from pydantic import ValidationError
 from ffntsm_cli.app import robustness_envelope as env
 from ffntsm_cli.app.batches import _Memo, _signals, batch_rows, chunk_size_for
 from ffntsm_cli.app.cases import nominal_model
-from ffntsm_cli.app.metric_rows import metric_row
+from ffntsm_cli.app.metric_rows import metric_columns, metric_row
 from ffntsm_cli.app.robustness_summary import summarise, summary_columns
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.loader import Source
@@ -94,11 +94,12 @@ class Study:
     info: dict[str, Any] = field(default_factory=dict)
     grid: np.ndarray | None = None
     envelope: dict[str, dict] | None = None
+    metric_columns: list[str] = field(default_factory=lambda: list(METRIC_COLUMNS))
 
     @property
     def columns(self) -> list[str]:
-        """The columns of robustness.csv."""
-        return ["sample", *self.paths, *METRIC_COLUMNS]
+        """The columns of robustness.csv (those of metrics.csv after the drawn values)."""
+        return ["sample", *self.paths, *self.metric_columns]
 
 
 def _sample_plant(experiment, plant_fields: dict) -> tuple[dict | None, str | None]:
@@ -172,7 +173,7 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
              for lo in range(0, len(good), size)]
     return Study(names, draws.values, draws.redraws, tasks, invalid, spec.samples,
                  [c.label for c in experiment.controllers], experiment.metrics.effort,
-                 grid=grid)
+                 grid=grid, metric_columns=metric_columns(experiment.metrics))
 
 
 def run_task(task: dict) -> list[dict]:
@@ -248,7 +249,8 @@ def run_study(study: Study, experiment, executor="process", workers: int | None 
     memos = [_Memo(registry.create(registry.CONTROLLERS, c)) for c in experiment.controllers]
     for k, why in study.invalid.items():
         for j, memo in enumerate(memos):
-            results[(k, j)] = {**metric_row(memo, error=why), "status": "invalid"}
+            results[(k, j)] = {**dict.fromkeys(study.metric_columns, np.nan),
+                               **metric_row(memo, error=why), "status": "invalid"}
     remaining = {k: n_ctrl for t in study.tasks for k in t["samples"]}
     done = n - len(remaining)
     own = not isinstance(executor, Executor)
