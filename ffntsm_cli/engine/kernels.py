@@ -42,7 +42,6 @@ import os
 import sys
 import threading
 import types
-from concurrent.futures import ThreadPoolExecutor, wait
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +52,7 @@ from ffntsm_cli.engine import realistic as realistic_module
 from ffntsm_cli.engine import steps as steps_module
 from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS, STATUS
 from ffntsm_cli.engine.steps import OK
-from ffntsm_cli.engine.workers import THREADS_ENV, threads  # noqa: F401 - this module's API
+from ffntsm_cli.engine.workers import THREADS_ENV, run_chunks, threads  # noqa: F401 - API
 from ffntsm_cli.model import actuator, cache, differentiator, elementary, jit, noise
 from ffntsm_cli.model.cache import CACHE_ENV, cache_dir  # noqa: F401 - part of this module's API
 
@@ -195,6 +194,10 @@ def _source_hash(modules: tuple[str, ...]) -> str:
     return h.hexdigest()
 
 
+#: The helpers :mod:`ffntsm_cli.engine.joint_kernels` shares, by public names.
+qualified, source_hash = _qualified, _source_hash
+
+
 @functools.lru_cache(maxsize=256)
 def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
                   model=None, realistic: bool = False) -> tuple[str, str] | None:
@@ -274,7 +277,16 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
         return None, "the law or plant terms are not module-level functions"
     name, src = named
     sizes = (*sizes, 0 if model is None else model[1])
-    key = (name, sizes)
+    return load_source(name, src, functools.partial(_warm, sizes=sizes), (name, sizes))
+
+
+def load_source(name: str, src: str, warm, key=None):
+    """The generated module ``name`` of source ``src``, imported from :func:`cache_dir` (written
+    there first) and warmed by ``warm(module)``, which compiles (or loads) its cached function
+    ``drive``; once per process and ``key`` (default ``name``). The repairs and the notes are
+    those of :func:`load`, which calls it; so does :mod:`ffntsm_cli.engine.joint_kernels`.
+    Returns ``(module or None, note)``; raises :class:`~ffntsm_cli.model.cache.CacheError`."""
+    key = name if key is None else key
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key], _NOTES[key]
@@ -282,7 +294,7 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
             return None, _FAILED[key]
         base = cache_dir()  # checked on every use; an unsafe cache stops the run here
         try:
-            module, note = _build(base, name, src, sizes)
+            module, note = _build(base, name, src, warm)
         except cache.CacheError:
             raise
         except Exception as exc:  # numba's typing and lowering errors have no common base
@@ -292,8 +304,8 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
         return module, note
 
 
-def _build(base: Path, name: str, src: str, sizes):
-    """Import and warm the kernel ``name``; ``(module, note)``.
+def _build(base: Path, name: str, src: str, warm):
+    """Import the kernel ``name`` and ``warm(module)``; ``(module, note)``.
 
     A failure to write or read the cache (``OSError``: a full disk, a file size limit)
     compiles the kernel in memory instead, with numba's cache off (and this kernel's numba
@@ -303,11 +315,11 @@ def _build(base: Path, name: str, src: str, sizes):
     """
     try:
         module = _import(base, name, src)
-        _warm(module, sizes)
+        warm(module)
     except cache.CacheError:
         raise
     except OSError as exc:  # the cache cannot be written (or read): no file of it is used
-        return _in_memory(base, name, src, sizes, exc)
+        return _in_memory(base, name, src, warm, exc)
     except Exception as exc:
         damaged = _numba_files(base, name)
         if not damaged:
@@ -318,9 +330,9 @@ def _build(base: Path, name: str, src: str, sizes):
                 f"{len(damaged)} damaged file(s) removed")
         try:
             module = _import(base, name, src)
-            _warm(module, sizes)
+            warm(module)
         except OSError as exc2:
-            module, why = _in_memory(base, name, src, sizes, exc2)
+            module, why = _in_memory(base, name, src, warm, exc2)
             return module, f"{why}; {note}"
         return module, note
     stats = module.drive.stats
@@ -328,7 +340,7 @@ def _build(base: Path, name: str, src: str, sizes):
                     else "compiled into the kernel cache")
 
 
-def _in_memory(base: Path, name: str, src: str, sizes, exc: OSError):
+def _in_memory(base: Path, name: str, src: str, warm, exc: OSError):
     """``(module, note)``: the kernel compiled from ``src`` without touching the disk (numba's
     cache off), after ``exc`` showed that the cache cannot be written."""
     for f in _numba_files(base, name):
@@ -340,7 +352,7 @@ def _in_memory(base: Path, name: str, src: str, sizes, exc: OSError):
     module.__file__ = filename
     sys.modules[name] = module
     exec(compile(src, filename, "exec"), module.__dict__)  # generated above, not user text
-    _warm(module, sizes)
+    warm(module)
     return module, f"compiled in memory: the kernel cache {base} could not be written ({_why(exc)})"
 
 
@@ -471,24 +483,6 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
                      arr(act, np.float64), int(period), int(delay), *sense)
 
     steps_total = max(1, (hi - lo) * (n + 1))
-    if hi - lo == 0 or (n_chunks == 1 and steps_total <= INLINE_STEPS):
-        chunk(0)  # short enough to run here: no thread, and Ctrl-C waits at most ~0.1 s
-        return out[:total] if total else out
-    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ffntsm-kernel")
-    futures = []
-    try:
-        futures = [pool.submit(chunk, c) for c in range(n_chunks)]
-        pending = set(futures)
-        while pending:
-            _, pending = wait(pending, timeout=0.05)
-            if progress is not None:
-                progress(min(1.0, float(done.sum()) / steps_total))
-        for f in futures:
-            f.result()
-    except BaseException:
-        abort[0] = 1
-        wait(futures)
-        raise
-    finally:
-        pool.shutdown(wait=True)
-    return out[:total]
+    inline = hi - lo == 0 or (n_chunks == 1 and steps_total <= INLINE_STEPS)
+    run_chunks(chunk, n_chunks, workers, inline, progress, done, steps_total, abort)
+    return out[:total] if total else out
