@@ -4,6 +4,7 @@ reported (python-control's part is skipped when it is not installed)."""
 import importlib.util
 import math
 
+import numpy as np
 import pytest
 from rich.console import Console
 from typer.testing import CliRunner
@@ -56,6 +57,23 @@ def test_bare_batch_loop_reaches_the_batchs_final_states(result):
     assert bare.extra["same"] and "identical" in bare.note  # same functions, same order
     assert bare.extra["final"].shape == (Sizes.tiny().batch, 2) and bare.seconds > 0
     assert batch.seconds > 0
+
+
+def test_the_arm_rows_and_targets_of_issue_13(result):
+    """The hand-written arm loop (M, C, g written out, u = M v) reaches the n-joint engine's
+    final state (it solves B u = v instead): the yardstick is the same closed loop."""
+    single, hand = _row(result, "arm: ffntsm single"), _row(result, "arm: hand-written")
+    batch, numpy_row = _row(result, "arm: ffntsm batch"), _row(result, "arm: numpy")
+    assert all(r.seconds > 0 for r in (single, hand, batch, numpy_row))
+    assert np.max(np.abs(np.array(hand.extra["final"]) - hand.extra["ffntsm"])) < 1e-9
+    assert np.max(np.abs(hand.extra["ffntsm"])) > 0.1 and hand.extra["gap"] < 1e-9
+    assert f"{Sizes.tiny().batch} ok" in batch.note
+    goals = {t.name: t for t in result["targets"]}
+    one = goals["arm single trajectory / hand-written compiled loop"]
+    many = goals["arm batch rate / single trajectory's rate (per trajectory-step)"]
+    assert one.goal == "<= 2" and many.goal == ">= 4"
+    assert one.value == pytest.approx(single.seconds / hand.seconds)
+    assert one.ok == (one.value <= 2.0) and many.ok == (many.value >= 4.0)
 
 
 def test_adaptive_solvers_agree_with_the_continuous_run(result):

@@ -12,6 +12,9 @@ sampled-data control. In one run on one machine it times:
 * ffntsm, a batch of 10^4 initial states without a record, against a bare compiled batch loop
   of the same closed loop (numba ``prange`` over the trajectories, the same threads): the
   yardstick of the batch target (at least 0.9x its speed);
+* the two-link arm on the compiled n-joint engine, one trajectory against a hand-written
+  compiled loop of the same arm and a batch of 10^4 against the single trajectory's rate
+  (issue 13's targets, :mod:`ffntsm_cli.app.bench_joints`);
 * an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
 * ``ffntsm run configs/sip_compare.yaml`` as a whole process (imports, four controllers,
   tables, figures), cold (an empty kernel cache: every kernel compiled) and warm, against the
@@ -44,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.app.bench_evidence import evidence_part
+from ffntsm_cli.app.bench_joints import joints_part
 from ffntsm_cli.app.bench_process import find_config, process_part
 from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
 from ffntsm_cli.app.machine import describe
@@ -224,7 +228,7 @@ def _grid(reference, dt, horizon):
 
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
               sweep: bool = True, run_command: bool = True, evidence: bool = False,
-              log=print) -> dict:
+              joints: bool = True, log=print) -> dict:
     """Run the bench and return its measurements (see the module docstring).
 
     Parameters
@@ -239,6 +243,9 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     evidence : bool
         Also time the evidence of ``configs/fixed_time_evidence.yaml`` against the ideal
         fixed-step batch (:mod:`ffntsm_cli.app.bench_evidence`; about a minute or more).
+    joints : bool
+        Time the two-link arm on the compiled n-joint engine against a hand-written loop and
+        as a batch (:mod:`ffntsm_cli.app.bench_joints`, issue 13's targets).
     log : callable
         Progress lines.
 
@@ -353,6 +360,11 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     targets.append(information("batch trajectory-steps/s (M), ffntsm", rate / 1e6, cpu_name))
     targets.append(information("batch trajectory-steps/s (M), bare loop", bare_rate / 1e6,
                                cpu_name))
+    if joints:  # issue 13: the two-link arm (:mod:`ffntsm_cli.app.bench_joints`)
+        more, goals = joints_part(z.dt, z.horizon, z.batch, z.batch_horizon,
+                                  z.numpy_horizon / 10, z.repeat, log, cpu_name)
+        rows += more
+        targets += goals
 
     # -- ecosystem --------------------------------------------------------------------------
     law_at, rhs = user_closed_loop(plant, ctrl, ref, dist)

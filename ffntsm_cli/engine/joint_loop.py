@@ -12,7 +12,13 @@ source (:data:`FUNCTIONS`, each decorated with numba's ``njit``) into a module g
 * ``terms_into(p, t, q, dq, F, B)``: the plant's ``joint_terms`` (the same function as
   :meth:`~ffntsm_cli.model.plants.joints.JointPlant.drift_gain`'s) unpacked into ``F`` (n,)
   and ``B`` (n, n); ``valid_at(p, q, dq)``: its ``joint_valid``;
-* ``dist_into(t, q, dq, d)``: the printed disturbance of each joint, or zeros.
+* ``dist_into(t, q, dq, d)``: the printed disturbance of each joint, or zeros;
+* ``summary_start_all()`` and ``summary_update_all(accs, k, t, e, u, threshold, sel,
+  first)``: the running summaries (:func:`ffntsm_cli.engine.steps.summary_start`,
+  :func:`~ffntsm_cli.engine.steps.summary_update`), a tuple of ``NJ + 1`` (one per joint on
+  ``(e1_i, u_i)``, the last on the Euclidean norm of ``e1`` with ``u = 0``), written out
+  joint by joint so that they stay in registers (the same summaries read from and written to
+  an array cost five times as much).
 
 The operations, and their order, are those of :func:`ffntsm_cli.engine.multi_joint.
 simulate_joints` on one row of its batch: the states ``y1 = q``, ``y2 = q'``, the law per
@@ -39,8 +45,6 @@ from ffntsm_cli.engine.steps import (
     NAN_INPUT,
     NAN_STATE,
     OK,
-    summary_start,
-    summary_update,
 )
 
 #: Entries of a fault row before the state: code, time, phase, smallest pivot, det B.
@@ -50,12 +54,12 @@ NSUM = 20
 #: The kernel counts its steps done and reads the abort flag every this many steps.
 TICK = 4096
 #: The functions a generated module holds, in this order (the last is its cached entry).
-FUNCTIONS = ("joint_solve", "joint_accel", "joint_code", "joint_stop", "joint_summary",
-             "joint_run", "drive")
+FUNCTIONS = ("joint_solve", "joint_accel", "joint_code", "joint_stop", "joint_run", "drive")
 
 # The names the generated module defines (module docstring); unused placeholders here.
 NJ = NP = NQ = 0
 law = terms_into = valid_at = dist_into = to_fixed_tuple = None
+summary_start_all = summary_update_all = None
 
 
 def joint_solve(B, v, A, x, u):
@@ -136,29 +140,13 @@ def joint_stop(fault, code, t, phase, pivot, det, q, dq):
         fault[5 + NJ + j] = dq[j]
 
 
-def joint_summary(acc, k, t, e, u, threshold, sel, first):
-    """Add sample ``k`` to the running summaries ``acc`` (NJ + 1, NSUM): one per joint on
-    ``(e1_i, u_i)`` and the last on the Euclidean norm of ``e1`` (with ``u = 0``), each by
-    :func:`ffntsm_cli.engine.steps.summary_update`."""
-    sq = 0.0
-    for c in range(NJ + 1):
-        if c < NJ:
-            ec, uc = e[c], u[c]
-            sq = sq + ec * ec
-        else:
-            ec, uc = np.sqrt(sq), 0.0
-        a = summary_update(to_fixed_tuple(acc[c], NSUM), k, t, ec, uc, threshold, sel, first)
-        for m in range(NSUM):
-            acc[c, m] = a[m]
-
-
 def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
               stride, acc, final, fault, abort, done):
     """Trajectory ``i`` of the batch ``x0`` over ``n`` steps of ``dt``: its record
     ``rec[i]`` (``(6, NJ, n + 1)``: ``q, q', e1, e2, s, u``) or its running summaries
-    ``acc[i]`` (:func:`joint_summary`; samples ``j_lo..j_hi`` by ``stride`` count for TV and
-    effort), its last recorded ``(q, q')`` in ``final[i]`` and its fault in ``fault[i]``.
-    ``LP``: the law's parameters, a row per joint; ``p``: the plant's."""
+    ``acc[i]`` (``(NJ + 1, NSUM)``, module docstring; samples ``j_lo..j_hi`` by ``stride``
+    count for TV and effort), its last recorded ``(q, q')`` in ``final[i]`` and its fault in
+    ``fault[i]``. ``LP``: the law's parameters, a row per joint; ``p``: the plant's."""
     y1, y2, g2 = np.empty(NJ), np.empty(NJ), np.empty(NJ)
     F, B, d, v, u, s, e = (np.empty(NJ), np.empty((NJ, NJ)), np.empty(NJ), np.empty(NJ),
                            np.empty(NJ), np.empty(NJ), np.empty(NJ))
@@ -167,19 +155,13 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                               np.empty(NJ), np.empty(NJ))
     for j in range(NJ):
         y1[j], y2[j] = x0[i, j], x0[i, NJ + j]
-    ai, fi = acc[i], fault[i]
-    for c in range(NJ + 1):
-        a0 = summary_start(0.0)
-        for m in range(NSUM):
-            ai[c, m] = a0[m]
+    fi = fault[i]
     fi[0] = OK
-    if abort[0] != 0:
-        joint_stop(fi, ABORTED, 0.0, 0, np.nan, np.nan, y1, y2)
-        return
-    code = joint_code(p, y1, y2, zero)
+    accs = summary_start_all()
+    code = ABORTED if abort[0] != 0 else joint_code(p, y1, y2, zero)
     if code != OK:
         joint_stop(fi, code, 0.0, 0, np.nan, np.nan, y1, y2)
-        return
+        n = -1  # no step
     nsel, next_sel, h = 0, j_lo, 0.5 * dt
     for k in range(n + 1):
         t = k * dt
@@ -187,7 +169,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
             done[0] += TICK
             if abort[0] != 0:
                 joint_stop(fi, ABORTED, t, 0, np.nan, np.nan, y1, y2)
-                return
+                break
         terms_into(p, t, y1, y2, F, B)
         for j in range(NJ):
             v[j], s[j] = law(LP[j], t, y1[j], y2[j], y1[j] - r[j, k], y2[j] - dr[j, k],
@@ -200,7 +182,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                 scale = max(scale, np.abs(B[a, b]))
         if nan_b or not pivot >= B_MIN * scale:
             joint_stop(fi, GAIN_VANISHED, t, 1, pivot, det, y1, y2)
-            return
+            break
         dist_into(t, y1, y2, d)
         for a in range(NJ):
             bu = B[a, 0] * u[0]
@@ -210,7 +192,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
         code = joint_code(p, y1, y2, u)
         if code != OK:
             joint_stop(fi, code, t, 2, pivot, det, y1, y2)
-            return
+            break
         for j in range(NJ):
             e[j] = y1[j] - r[j, k]
         if record:
@@ -225,7 +207,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
             sel = k == next_sel and k <= j_hi
             if sel:
                 next_sel += stride
-            joint_summary(ai, k, t, e, u, threshold, sel, nsel == 0)
+            accs = summary_update_all(accs, k, t, e, u, threshold, sel, nsel == 0)
             if sel:
                 nsel += 1
         if k == n:
@@ -253,9 +235,13 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
         code = joint_code(p, y1, y2, zero)
         if code != OK:
             joint_stop(fi, code, t + dt, 0, np.nan, np.nan, y1, y2)
-            return
-    for j in range(NJ):
-        final[i, j], final[i, NJ + j] = y1[j], y2[j]
+            break
+    for c in range(NJ + 1):
+        for m in range(NSUM):
+            acc[i, c, m] = accs[c][m]
+    if fi[0] == OK:
+        for j in range(NJ):
+            final[i, j], final[i, NJ + j] = y1[j], y2[j]
 
 
 def drive(LP, P, x0, i0, i1, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
