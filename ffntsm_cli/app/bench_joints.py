@@ -13,8 +13,10 @@ bounded disturbance ``d = (0.5 sin 2t, 0.3 cos 3t)`` (rad/s^2), ``q(0) = (1, -0.
   held; the law is the same compiled scalar law): the yardstick of the single-trajectory
   target (at most :data:`SINGLE_TARGET` times its time);
 * ffntsm, a batch of 10^4 initial states around the first one without a record, whose rate
-  per trajectory-step must be at least :data:`BATCH_TARGET` times the single trajectory's
-  (a ratio of the threads' parallel work and the engine's per-trajectory cost);
+  per trajectory-step must be at least :data:`BATCH_TARGET` times the single trajectory's.
+  The ratio is the threads' parallel work times the engine's efficiency per trajectory, so it
+  is bounded by the cores the run gets; the CPU time per trajectory-step of the single run
+  over the batch's (no goal) is the second factor alone;
 * the numpy engine (:func:`ffntsm_cli.engine.multi_joint.simulate_joints`) on a short horizon,
   scaled to 10 s, as information.
 """
@@ -22,6 +24,7 @@ bounded disturbance ``d = (0.5 sin 2t, 0.3 cos 3t)`` (rad/s^2), ``q(0) = (1, -0.
 from __future__ import annotations
 
 import math
+import resource
 import time
 
 import numpy as np
@@ -110,6 +113,12 @@ def arm_loop(law):
     return loop
 
 
+def _cpu() -> float:
+    """CPU seconds of this process (all threads)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def _best(fn, repeat):
     best, out = math.inf, None
     for _ in range(max(1, repeat)):
@@ -161,7 +170,9 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
     n = int(round(horizon / dt))
     scale = 10.0 / horizon  # the notes give the seconds per 10 s; the rows' ratio column is
     # the pendulum's
+    cpu0 = _cpu()
     t_single, tr = _best(lambda: sim(X0, horizon), repeat)
+    cpu_single = (_cpu() - cpu0) / max(1, repeat)
     final = tuple(float(v) for v in (*tr.q[-1, 0], *tr.dq[-1, 0]))
     rows = [Row("arm: ffntsm single (n-joint kernel, record)", horizon, t_single, math.nan,
                 note=f"{t_single / n * 1e9:.0f} ns/step, {t_single * scale:.3g} s per 10 s")]
@@ -181,7 +192,9 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
     xb = np.array(X0) + rng.uniform(-0.5, 0.5, (batch, 4))
     sim(xb[:2], 10 * dt, record=False)
     nb = int(round(batch_horizon / dt))
+    cpu0 = _cpu()
     t_batch, sb = _best(lambda: sim(xb, batch_horizon, record=False), repeat)
+    cpu_batch = (_cpu() - cpu0) / max(1, repeat)
     rate = batch * nb / t_batch
     single_rate = n / t_single
     rows.append(Row(f"arm: ffntsm batch {batch} (no record)", batch_horizon, t_batch,
@@ -197,5 +210,7 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
                       ratio(t_single, t_hand), "<=", SINGLE_TARGET),
                target("arm batch rate / single trajectory's rate (per trajectory-step)",
                       ratio(rate, single_rate), ">=", BATCH_TARGET),
+               target("  same, CPU time per trajectory-step: single / batch",
+                      ratio(cpu_single / n, cpu_batch / (batch * nb))),
                information("arm batch trajectory-steps/s (M)", rate / 1e6, machine)]
     return rows, targets
