@@ -15,8 +15,8 @@ bounded disturbance ``d = (0.5 sin 2t, 0.3 cos 3t)`` (rad/s^2), ``q(0) = (1, -0.
 * ffntsm, a batch of 10^4 initial states around the first one without a record, whose rate
   per trajectory-step must be at least :data:`BATCH_TARGET` times the single trajectory's.
   The ratio is the threads' parallel work times the engine's efficiency per trajectory, so it
-  is bounded by the cores the run gets; the CPU time per trajectory-step of the single run
-  over the batch's (no goal) is the second factor alone;
+  is bounded by the cores the run gets; the same ratio on CPU time (the single run's CPU time
+  per trajectory-step over the batch's) is the second factor alone;
 * the numpy engine (:func:`ffntsm_cli.engine.multi_joint.simulate_joints`) on a short horizon,
   scaled to 10 s, as information.
 """
@@ -210,7 +210,7 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
                       ratio(t_single, t_hand), "<=", SINGLE_TARGET),
                target("arm batch rate / single trajectory's rate (per trajectory-step)",
                       ratio(rate, single_rate), ">=", BATCH_TARGET),
-               target("  same, CPU time per trajectory-step: single / batch",
-                      ratio(cpu_single / n, cpu_batch / (batch * nb))),
+               target("  same, from CPU time", ratio(cpu_single / n, cpu_batch / (batch * nb)),
+                      ">=", BATCH_TARGET),
                information("arm batch trajectory-steps/s (M)", rate / 1e6, machine)]
     return rows, targets
