@@ -119,6 +119,19 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def _alternate(fns, repeat):
+    """``(best wall s, best CPU s, last result)`` of each function, called in turn
+    ``repeat`` times."""
+    best = [[math.inf, math.inf, None] for _ in fns]
+    for _ in range(max(1, repeat)):
+        for slot, fn in zip(best, fns, strict=True):
+            t0, c0 = time.perf_counter(), _cpu()
+            slot[2] = fn()
+            slot[0] = min(slot[0], time.perf_counter() - t0)
+            slot[1] = min(slot[1], _cpu() - c0)
+    return [tuple(slot) for slot in best]
+
+
 def _best(fn, repeat):
     best, out = math.inf, None
     for _ in range(max(1, repeat)):
@@ -170,23 +183,24 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
     n = int(round(horizon / dt))
     scale = 10.0 / horizon  # the notes give the seconds per 10 s; the rows' ratio column is
     # the pendulum's
-    cpu0 = _cpu()
-    t_single, tr = _best(lambda: sim(X0, horizon), repeat)
-    cpu_single = (_cpu() - cpu0) / max(1, repeat)
-    final = tuple(float(v) for v in (*tr.q[-1, 0], *tr.dq[-1, 0]))
-    rows = [Row("arm: ffntsm single (n-joint kernel, record)", horizon, t_single, math.nan,
-                note=f"{t_single / n * 1e9:.0f} ns/step, {t_single * scale:.3g} s per 10 s")]
-
     loop = arm_loop(vlaw.law)
     r = _references(refs, n, dt)
     lp0, lp1 = (tuple(float(v) for v in row) for row in vlaw.params)
     th = tuple(float(v) for v in arm.parameter_vector())
     loop(lp0, lp1, th, *r, dt, 10, *X0)  # compile
-    t_hand, yh = _best(lambda: loop(lp0, lp1, th, *r, dt, n, *X0), repeat)
+    # the two alternate, best of several: a busy machine slows both alike
+    (t_single, cpu_single, tr), (t_hand, cpu_hand, yh) = _alternate(
+        (lambda: sim(X0, horizon), lambda: loop(lp0, lp1, th, *r, dt, n, *X0)),
+        max(3, 2 * repeat))
+    final = tuple(float(v) for v in (*tr.q[-1, 0], *tr.dq[-1, 0]))
+    rows = [Row("arm: ffntsm single (n-joint kernel, record)", horizon, t_single, math.nan,
+                note=f"{t_single / n * 1e9:.0f} ns/step, {t_single * scale:.3g} s per 10 s, "
+                     f"CPU {cpu_single / n * 1e9:.0f} ns/step")]
     gap = float(np.max(np.abs(np.array(yh) - np.array(final))))
     rows.append(Row("arm: hand-written compiled loop (numba)", horizon, t_hand, math.nan,
-                    note=f"{t_hand / n * 1e9:.0f} ns/step, final state within {gap:.1g} of "
-                         "ffntsm's", extra={"final": yh, "ffntsm": final, "gap": gap}))
+                    note=f"{t_hand / n * 1e9:.0f} ns/step, CPU {cpu_hand / n * 1e9:.0f} ns/step,"
+                         f" final state within {gap:.1g} of ffntsm's",
+                    extra={"final": yh, "ffntsm": final, "gap": gap}))
 
     rng = np.random.default_rng(13)
     xb = np.array(X0) + rng.uniform(-0.5, 0.5, (batch, 4))
@@ -208,6 +222,8 @@ def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,
                          "per 10 s (scaled)"))
     targets = [target("arm single trajectory / hand-written compiled loop",
                       ratio(t_single, t_hand), "<=", SINGLE_TARGET),
+               target("  same, from CPU time", ratio(cpu_single, cpu_hand), "<=",
+                      SINGLE_TARGET),
                target("arm batch rate / single trajectory's rate (per trajectory-step)",
                       ratio(rate, single_rate), ">=", BATCH_TARGET),
                target("  same, from CPU time", ratio(cpu_single / n, cpu_batch / (batch * nb)),

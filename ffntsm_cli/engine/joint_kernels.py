@@ -110,9 +110,10 @@ def engine_source() -> str:
 
 
 def _plant_source(n: int, joints, dist) -> str:
-    """``terms_into``, ``valid_at``, ``dist_into``, ``summary_start_all`` and
-    ``summary_update_all`` for ``n`` joints, written out joint by joint (module docstring of
-    :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed texts, or None (zero)."""
+    """``terms_into``, ``valid_at``, ``dist_into``, ``law_rows``, ``laws_into``,
+    ``summary_start_all`` and ``summary_update_all`` for ``n`` joints, written out joint by
+    joint (module docstring of :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed
+    texts, or None (zero)."""
     qs = ", ".join([f"q[{j}]" for j in range(n)] + [f"dq[{j}]" for j in range(n)])
     lines = ['@njit(error_model="numpy")', "def terms_into(p, t, q, dq, F, B):",
              f"    o = terms(p, t, {qs})"]
@@ -125,6 +126,13 @@ def _plant_source(n: int, joints, dist) -> str:
         for j, name in enumerate(joints):
             lines += [f"    {name} = _q[{j}]", f"    d{name} = _dq[{j}]"]
     lines += [f"    _d[{j}] = {'0.0' if dist is None else f'float({dist[j]})'}"
+              for j in range(n)]
+    lines += ["", "", '@njit(error_model="numpy")', "def law_rows(LP):",
+              f"    return ({''.join(f'to_fixed_tuple(LP[{j}], NP), ' for j in range(n))})",
+              "", "", '@njit(error_model="numpy")',
+              "def laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s):"]
+    lines += [f"    v[{j}], s[{j}] = law(lp[{j}], t, q[{j}], dq[{j}], q[{j}] - r[{j}, k], "
+              f"dq[{j}] - dr[{j}, k], r[{j}, k], dr[{j}, k], ddr[{j}, k], F[{j}], 1.0)"
               for j in range(n)]
     each = [f"summary_update(accs[{j}], k, t, e[{j}], u[{j}], threshold, sel, first)"
             for j in range(n)]

@@ -7,8 +7,12 @@ source (:data:`FUNCTIONS`, each decorated with numba's ``njit``) into a module g
 
 * ``NJ``, ``NP``, ``NQ``: the number of joints and the lengths of the law's and the plant's
   parameter vectors (constants, so that numba unrolls the loops over the joints);
-* ``law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``: the built-in scalar law,
-  the very function the numpy path (:mod:`ffntsm_cli.model.controllers.vector`) calls;
+* ``law_rows(LP)``: the law's parameter rows (one per joint) as a tuple of tuples, and
+  ``laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s)``: on each joint ``j``, ``v_j, s_j =
+  law(lp[j], t, q_j, q'_j, e1_j, e2_j, q_dj, q_dj', q_dj'', F_j, 1)``, ``law`` the built-in
+  scalar law ``(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``, the very function
+  the numpy path (:mod:`ffntsm_cli.model.controllers.vector`) calls (written out joint by
+  joint: values, not array views, reach the law);
 * ``terms_into(p, t, q, dq, F, B)``: the plant's ``joint_terms`` (the same function as
   :meth:`~ffntsm_cli.model.plants.joints.JointPlant.drift_gain`'s) unpacked into ``F`` (n,)
   and ``B`` (n, n); ``valid_at(p, q, dq)``: its ``joint_valid``;
@@ -58,7 +62,7 @@ FUNCTIONS = ("joint_solve", "joint_accel", "joint_code", "joint_stop", "joint_ru
 
 # The names the generated module defines (module docstring); unused placeholders here.
 NJ = NP = NQ = 0
-law = terms_into = valid_at = dist_into = to_fixed_tuple = None
+terms_into = valid_at = dist_into = law_rows = laws_into = to_fixed_tuple = None
 summary_start_all = summary_update_all = None
 
 
@@ -155,7 +159,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                               np.empty(NJ), np.empty(NJ))
     for j in range(NJ):
         y1[j], y2[j] = x0[i, j], x0[i, NJ + j]
-    fi = fault[i]
+    fi, lp = fault[i], law_rows(LP)
     fi[0] = OK
     accs = summary_start_all()
     code = ABORTED if abort[0] != 0 else joint_code(p, y1, y2, zero)
@@ -171,9 +175,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                 joint_stop(fi, ABORTED, t, 0, np.nan, np.nan, y1, y2)
                 break
         terms_into(p, t, y1, y2, F, B)
-        for j in range(NJ):
-            v[j], s[j] = law(LP[j], t, y1[j], y2[j], y1[j] - r[j, k], y2[j] - dr[j, k],
-                             r[j, k], dr[j, k], ddr[j, k], F[j], 1.0)
+        laws_into(lp, t, y1, y2, r, dr, ddr, k, F, v, s)
         pivot, det = joint_solve(B, v, A, xw, u)
         scale, nan_b = 1.0, False
         for a in range(NJ):
