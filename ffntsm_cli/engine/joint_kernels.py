@@ -380,12 +380,12 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
         raise FfntsmError(f"x0 must have shape (N, {2 * n}), got {x0.shape}")
     if options.method not in ("rk4", "euler") or options.control_update != "sampled":
         raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled")
-    scheme, steps, dt = scheme_code(options.method, options.control_update), options.steps, \
-        options.dt
+    scheme = scheme_code(options.method, options.control_update)
+    steps, dt = options.steps, options.dt
     module, note = None, "engine: numpy requested"
     if options.engine != "numpy":
-        if options.engine == "auto" and options.record and \
-                x0.shape[0] * (steps + 1) < KERNEL_MIN_WORK:
+        small = x0.shape[0] * (steps + 1) < KERNEL_MIN_WORK
+        if options.engine == "auto" and options.record and small:
             note = f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
         else:
             module, note = load(plant, vlaw, disturbance)
