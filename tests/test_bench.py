@@ -87,6 +87,23 @@ def test_the_realistic_options_switch_every_part_on():
     assert np.all(x1m != np.asarray(tr.column("x1"))[: len(x1m)])  # noisy, quantized
 
 
+def test_the_arm_rows_and_targets_of_issue_13(result):
+    """The hand-written arm loop (M, C, g written out, u = M v) reaches the n-joint engine's
+    final state (it solves B u = v instead): the yardstick is the same closed loop."""
+    single, hand = _row(result, "arm: ffntsm single"), _row(result, "arm: hand-written")
+    batch, numpy_row = _row(result, "arm: ffntsm batch"), _row(result, "arm: numpy")
+    assert all(r.seconds > 0 for r in (single, hand, batch, numpy_row))
+    assert np.max(np.abs(np.array(hand.extra["final"]) - hand.extra["ffntsm"])) < 1e-9
+    assert np.max(np.abs(hand.extra["ffntsm"])) > 0.1 and hand.extra["gap"] < 1e-9
+    assert f"{Sizes.tiny().batch} ok" in batch.note
+    goals = {t.name: t for t in result["targets"]}
+    one = goals["arm single trajectory / hand-written compiled loop"]
+    many = goals["arm batch rate / single trajectory's rate (per trajectory-step)"]
+    assert one.goal == "<= 2" and many.goal == ">= 4"
+    assert one.value == pytest.approx(single.seconds / hand.seconds)
+    assert one.ok == (one.value <= 2.0) and many.ok == (many.value >= 4.0)
+
+
 def test_adaptive_solvers_agree_with_the_continuous_run(result):
     rk45 = _row(result, "scipy solve_ivp RK45")
     (x_c, tv_c) = at_horizon(result["continuous"], rk45.horizon)

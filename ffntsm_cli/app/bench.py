@@ -16,6 +16,9 @@ sampled-data control. In one run on one machine it times:
   model, sensor noise and quantization with an estimated ``x2``, a delay, a saturating,
   rate-limited, lagging actuator), against the ideal ones: at most 1.5x per trajectory-step
   (:mod:`ffntsm_cli.app.bench_realistic`);
+* the two-link arm on the compiled n-joint engine, one trajectory against a hand-written
+  compiled loop of the same arm and a batch of 10^4 against the single trajectory's rate
+  (issue 13's targets, :mod:`ffntsm_cli.app.bench_joints`);
 * an initial-condition sweep of 10^4 x 10 s at ``dt = 1e-3``;
 * ``ffntsm run configs/sip_compare.yaml`` as a whole process (imports, four controllers,
   tables, figures), cold (an empty kernel cache: every kernel compiled) and warm, against the
@@ -50,10 +53,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.app.bench_evidence import evidence_part
+from ffntsm_cli.app.bench_joints import joints_part
 from ffntsm_cli.app.bench_process import find_config, process_part
 from ffntsm_cli.app.bench_realistic import realistic_part
 from ffntsm_cli.app.bench_study import study_part
 from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
+from ffntsm_cli.app.bench_user_loops import python_loop, user_closed_loop
 from ffntsm_cli.app.machine import describe
 
 X0 = (1.0, 0.5)
@@ -121,30 +126,6 @@ def _tv(u) -> float:
     return float(np.sum(np.abs(np.diff(np.asarray(u, dtype=float)))))
 
 
-def user_closed_loop(plant, ctrl, reference, disturbance):
-    """The closed loop as a user of python-control or scipy would write it with ffntsm's pure
-    functions: ``law_at(t, x1, x2) -> (u, f, b)`` and ``rhs(t, x1, x2) -> (x1', x2')`` on
-    floats, through the engine's own steps (:func:`ffntsm_cli.engine.steps.point` and
-    :func:`~ffntsm_cli.engine.steps.derivative`)."""
-    from ffntsm_cli.engine.steps import derivative, point
-
-    ck, pk = ctrl.kernel(), plant.kernel()
-    p, q, law, terms = ck.params, pk.params, ck.law, pk.terms
-    d = disturbance.scalar()
-
-    def law_at(t, x1, x2):
-        r, dr, ddr = (float(v) for v in reference(t))
-        u, _, f, b, _, _ = point(law, terms, terms, p, q, (), (), False, False, False, t, x1,
-                                x2, r, dr, ddr)
-        return float(u), float(f), float(b)
-
-    def rhs(t, x1, x2):
-        u, f, b = law_at(t, x1, x2)
-        return derivative(d, False, t, x1, x2, f, b, u)
-
-    return law_at, rhs
-
-
 def compiled_loop(module):
     """A bare compiled RK4 loop with sampled-data control over the kernel ``module``'s own
     step functions (the same law, plant and disturbance, compiled the same way), without the
@@ -203,26 +184,6 @@ def _numba_threads(n: int) -> int:
     return n
 
 
-def python_loop(plant, ctrl, disturbance):
-    """The same RK4 loop in plain Python: ffntsm's step, law and plant functions on floats."""
-    from ffntsm_cli.engine import steps
-
-    law, terms = ctrl.kernel().law, plant.kernel().terms
-    dist = disturbance.scalar()
-    point, derivative, advance = steps.point, steps.derivative, steps.advance_held
-
-    def loop(p, q, y1, y2, r, dr, ddr, dt, n):
-        for k in range(n):
-            t = k * dt
-            u, s, f, b, v, _ = point(law, terms, terms, p, q, (), (), False, False, False, t,
-                                     y1, y2, r[k], dr[k], ddr[k])
-            g1, g2 = derivative(dist, False, t, y1, y2, f, b, u)
-            y1, y2 = advance(terms, dist, q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
-        return y1, y2
-
-    return loop
-
-
 def _grid(reference, dt, horizon):
     n = int(round(horizon / dt))
     r = [np.array(np.broadcast_to(v, (n + 1,)), dtype=float)
@@ -232,7 +193,8 @@ def _grid(reference, dt, horizon):
 
 def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool = True,
               sweep: bool = True, run_command: bool = True, evidence: bool = False,
-              realistic: bool = True, study: bool = False, log=print) -> dict:
+              realistic: bool = True, study: bool = False, joints: bool = True,
+              log=print) -> dict:
     """Run the bench and return its measurements (see the module docstring).
 
     Parameters
@@ -254,6 +216,9 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     evidence : bool
         Also time the evidence of ``configs/fixed_time_evidence.yaml`` against the ideal
         fixed-step batch (:mod:`ffntsm_cli.app.bench_evidence`; about a minute or more).
+    joints : bool
+        Time the two-link arm on the compiled n-joint engine against a hand-written loop and
+        as a batch (:mod:`ffntsm_cli.app.bench_joints`, issue 13's targets).
     log : callable
         Progress lines.
 
@@ -371,6 +336,11 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     if realistic:
         more, goals = realistic_part(z, plant, ctrl, ref, dist, X0, xb, t_single, t_batch,
                                      _best, log)
+        rows += more
+        targets += goals
+    if joints:  # issue 13: the two-link arm (:mod:`ffntsm_cli.app.bench_joints`)
+        more, goals = joints_part(z.dt, z.horizon, z.batch, z.batch_horizon,
+                                  z.numpy_horizon / 10, z.repeat, log, cpu_name)
         rows += more
         targets += goals
 
