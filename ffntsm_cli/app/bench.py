@@ -132,7 +132,7 @@ def user_closed_loop(plant, ctrl, reference, disturbance):
 
     def rhs(t, x1, x2):
         u, f, b = law_at(t, x1, x2)
-        return derivative(d, False, t, x1, x2, f, b, u)
+        return derivative(d, (), False, t, x1, x2, f, b, u)
 
     return law_at, rhs
 
@@ -153,8 +153,8 @@ def compiled_loop(module):
         for k in range(n):
             t = k * dt
             u, s, f, b, v, _ = point(p, q, (), (), t, y1, y2, r[k], dr[k], ddr[k])
-            g1, g2 = derivative(t, y1, y2, f, b, u)
-            y1, y2 = advance(q, RK4, t, dt, y1, y2, g1, g2, u)
+            g1, g2 = derivative((), t, y1, y2, f, b, u)
+            y1, y2 = advance((), q, RK4, t, dt, y1, y2, g1, g2, u)
         return y1, y2
 
     return loop
@@ -178,8 +178,8 @@ def compiled_batch_loop(module):
             for k in range(n):
                 t = k * dt
                 u, s, f, b, v, _ = point(p, q, (), (), t, y1, y2, r[k], dr[k], ddr[k])
-                g1, g2 = derivative(t, y1, y2, f, b, u)
-                y1, y2 = advance(q, RK4, t, dt, y1, y2, g1, g2, u)
+                g1, g2 = derivative((), t, y1, y2, f, b, u)
+                y1, y2 = advance((), q, RK4, t, dt, y1, y2, g1, g2, u)
             out[i, 0] = y1
             out[i, 1] = y2
 
@@ -208,8 +208,8 @@ def python_loop(plant, ctrl, disturbance):
             t = k * dt
             u, s, f, b, v, _ = point(law, terms, terms, p, q, (), (), False, False, False, t,
                                      y1, y2, r[k], dr[k], ddr[k])
-            g1, g2 = derivative(dist, False, t, y1, y2, f, b, u)
-            y1, y2 = advance(terms, dist, q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
+            g1, g2 = derivative(dist, (), False, t, y1, y2, f, b, u)
+            y1, y2 = advance(terms, dist, (), q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
         return y1, y2
 
     return loop

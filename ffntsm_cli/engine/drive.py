@@ -3,8 +3,9 @@
 
 These functions run compiled only, inside the module :mod:`ffntsm_cli.engine.kernels` generates
 for each (law, plant, disturbance); there the plugin's functions and the engine's callables
-are globals, and ``NP``, ``NQ``, ``NZ``, ``NM`` (the lengths of the law's and the plant's
-parameter vectors, of the controller state and of the nominal model's vector) and numba's
+are globals, and ``NP``, ``NQ``, ``NZ``, ``NM``, ``NE`` (the lengths of the law's and the
+plant's parameter vectors, of the controller state, of the nominal model's vector and of the
+named constants of the disturbance) and numba's
 ``to_fixed_tuple`` are defined.
 """
 
@@ -71,7 +72,7 @@ def kernel_tick(fault, abort, done, k, t, y1, y2):
 
 @jitable
 def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-          mismatch, realistic, P, Q, M, index, Z, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n,
+          mismatch, realistic, P, Q, M, E, index, Z, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n,
           scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, abort, done, act,
           period, delay, sen, seed, tid):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`ffntsm_cli.engine.loop.run`
@@ -79,12 +80,14 @@ def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, s
     and row ``i`` of the controller state ``Z`` as tuples of ``NP``, ``NQ`` and ``NZ`` floats
     (values, not arrays: no reference counting in the inner calls; the generated module fixes
     the three lengths), and row ``index[i]`` of the nominal model's block ``M`` as ``NM``
-    floats (``NM = 0`` without a mismatch). ``abort[0] != 0`` stops the loop (checked before
-    each trajectory and every :data:`TICK` steps); ``done[0]`` counts the steps taken.
+    floats (``NM = 0`` without a mismatch), and row ``index[i]`` of ``E``, the named constants
+    of the disturbance, as ``NE`` floats ``w`` (``NE = 0`` without them). ``abort[0] != 0``
+    stops the loop (checked before each trajectory and every :data:`TICK` steps);
+    ``done[0]`` counts the steps taken.
     ``realistic``, ``act``, ``period``, ``delay``: the sampling, delay and actuator
     (:mod:`ffntsm_cli.engine.realistic`; one delay line, reset per trajectory); ``sen``,
-    ``seed``, ``tid``: the sensor, its noise seed and each trajectory's index in the run
-    (``tid[i]``). Compiled only.
+    ``seed``, ``tid``: the sensor, each trajectory's noise seed and its index in the run
+    (``seed[i]``, ``tid[i]``). Compiled only.
     """
     fault = np.zeros(NFAULT)
     line = np.zeros(delay + 1)
@@ -96,8 +99,9 @@ def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, s
         g = index[i]
         p, q, z = to_fixed_tuple(P[g], NP), to_fixed_tuple(Q[g], NQ), to_fixed_tuple(Z[i], NZ)  # noqa: F821
         qm = to_fixed_tuple(M[g], NM)  # noqa: F821
+        w = to_fixed_tuple(E[g], NE)  # noqa: F821
         run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-            mismatch, realistic, p, q, qm, z, i, x0[i, 0], x0[i, 1], r, dr, ddr, rh, drh, ddrh,
+            mismatch, realistic, p, q, qm, z, w, i, x0[i, 0], x0[i, 1], r, dr, ddr, rh, drh, ddrh,
             dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort,
-            done, TICK - 1, act, period, delay, line, sen, seed, tid[i])
+            done, TICK - 1, act, period, delay, line, sen, seed[i], tid[i])
         done[0] = before + n + 1

@@ -27,7 +27,7 @@ INLINE_STEPS = 400_000
 
 def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, record, rec, threshold,
             selection, *, n_threads=None, progress=None, i_range=None, model_rows=None,
-            control=None, sensor=None):
+            expression_rows=None, control=None, sensor=None):
     """Run a kernel over the batch ``x0`` on a thread pool; returns ``out`` (:data:`OUT_FIELDS`).
 
     Parameters
@@ -62,11 +62,15 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
     model_rows : ndarray, shape (G, nm), optional
         The nominal model's rows of the block (its ``model``), for a kernel loaded with a
         ``model``; default none (``(G, 0)``).
+    expression_rows : ndarray, shape (G, ne), optional
+        The named constants of the disturbance per row of the block (its ``expression``), for
+        a kernel loaded with ``ne`` constants; default none (``(G, 0)``).
     control : (int, int, ndarray), optional
         ``(period, delay, act)`` of :mod:`ffntsm_cli.engine.realistic` (default: ideal).
-    sensor : (ndarray, int, ndarray), optional
-        ``(sen, seed, tid)``: the sensor vector, the noise seed and each trajectory's index in
-        the run (:func:`ffntsm_cli.engine.realistic.measure`; default: no sensor, ``0..N-1``).
+    sensor : (ndarray, int or ndarray, ndarray), optional
+        ``(sen, seed, tid)``: the sensor vector, the noise seed (one for all, or one per
+        trajectory) and each trajectory's index in the run
+        (:func:`ffntsm_cli.engine.realistic.measure`; default: no sensor, ``0..N-1``).
 
     Returns
     -------
@@ -91,14 +95,16 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
     edges = np.linspace(lo, hi, n_chunks + 1).round().astype(int)
     done = np.zeros(n_chunks, np.int64)
     M = np.zeros((np.shape(P)[0], 0)) if model_rows is None else model_rows
-    args = (arr(P, np.float64), arr(Q, np.float64), arr(M, np.float64), arr(index, np.int64),
-            arr(Z, np.float64), x0)
+    E = np.zeros((np.shape(P)[0], 0)) if expression_rows is None else expression_rows
+    args = (arr(P, np.float64), arr(Q, np.float64), arr(M, np.float64), arr(E, np.float64),
+            arr(index, np.int64), arr(Z, np.float64), x0)
     tail = (r, dr, ddr, rh, drh, ddrh, float(dt), int(n), int(scheme), int(every), bool(record),
             rec, float(threshold), j_lo, j_hi, stride, out)
     period, delay, act = (1, 0, actuator.actuator_vector()) if control is None else control
     sen, seed, tid = ((realistic_module.SENSOR_OFF, 0, np.arange(max(total, 1)))
                       if sensor is None else sensor)
-    sense = (arr(sen, np.float64), int(seed), arr(tid, np.int64))
+    seeds = np.broadcast_to(np.asarray(seed, dtype=np.int64), (max(total, 1),))
+    sense = (arr(sen, np.float64), arr(seeds, np.int64), arr(tid, np.int64))
 
     def chunk(c):
         module.drive(*args, int(edges[c]), int(edges[c + 1]), *tail, abort, done[c:c + 1],

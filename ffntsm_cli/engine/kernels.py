@@ -106,14 +106,15 @@ valid = njit(error_model="numpy")(_valid)
 first_order = {first_order}
 NP, NQ, NZ = {sizes}
 NM = {nm}
+NE = {ne}
 stateful = NZ > 0
 mismatch = {mismatch}
 realistic = {realistic}
 
 
 @njit(error_model="numpy")
-def dist(t, x1, x2):
-    return float({dist})
+def dist(t, x1, x2, _w):
+{unpack}    return float({dist})
 '''
 
 
@@ -192,12 +193,20 @@ def _source_hash(modules: tuple[str, ...]) -> str:
 
 @functools.lru_cache(maxsize=256)
 def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
-                  model=None, realistic: bool = False) -> tuple[str, str] | None:
+                  model=None, realistic: bool = False,
+                  constants: tuple[str, ...] = ()) -> tuple[str, str] | None:
     """The generated module's ``(name, source)`` for one combination, or None when a function
     is not importable by its qualified name (a lambda, a local function). ``sizes``: the
     lengths of ``p``, ``q`` and ``z`` (:func:`ffntsm_cli.engine.drive.drive`); ``model``:
     ``(mterms, nm)``, the nominal model's terms and the length of its vector when the law
-    sees a model other than the plant (``mismatch``), else None; ``realistic``: as named."""
+    sees a model other than the plant (``mismatch``), else None; ``realistic``: as named;
+    ``constants``: the names of the experiment's named constants that ``dist`` may use, bound
+    in ``dist`` to the values of its argument ``_w`` (one row of the block's
+    :attr:`~ffntsm_cli.engine.parameters.ParameterBlock.expression`)."""
+    import keyword
+
+    if any(not c.isidentifier() or keyword.iskeyword(c) or c.startswith("_") for c in constants):
+        raise ValueError(f"constants: identifiers not starting with '_' expected, got {constants}")
     names = [_qualified(f) for f in (law, terms, valid)]
     if model is not None:
         names.append(_qualified(model[0]))
@@ -216,7 +225,8 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
                          valid_name=vn, first_order=bool(first_order), imports=imports,
                          sizes=tuple(int(v) for v in sizes), model_import=model_import,
                          model_terms=model_terms, nm=nm, mismatch=model is not None,
-                         realistic=bool(realistic))
+                         realistic=bool(realistic), ne=len(constants),
+                         unpack="".join(f"    {c} = _w[{j}]\n" for j, c in enumerate(constants)))
     src += "\n\n" + body
     key = _source_hash(source_modules(law, terms, valid, *(() if model is None else model[:1])))
     key = hashlib.sha256((key + src).encode()).hexdigest()[:20]
@@ -234,7 +244,7 @@ def source_modules(law, terms, valid, *more) -> tuple[str, ...]:
 
 
 def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
-         model=None, realistic: bool = False):
+         model=None, realistic: bool = False, constants: tuple[str, ...] = ()):
     """The compiled kernel module of a combination (built, or loaded from the cache).
 
     ``sizes``, the lengths of the law's and the plant's parameter vectors and of the
@@ -264,11 +274,13 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
     jit.register_all()
     sizes = tuple(int(v) for v in sizes)
     model = None if model is None else (model[0], int(model[1]))
-    named = module_source(law, terms, valid, first_order, dist, sizes, model, realistic)
+    constants = tuple(constants)
+    named = module_source(law, terms, valid, first_order, dist, sizes, model, realistic,
+                          constants)
     if named is None:
         return None, "the law or plant terms are not module-level functions"
     name, src = named
-    sizes = (*sizes, 0 if model is None else model[1])
+    sizes = (*sizes, 0 if model is None else model[1], len(constants))
     key = (name, sizes)
     with _LOCK:
         if key in _LOADED:
@@ -379,8 +391,9 @@ def _import(base: Path, name: str, src: str):
 def _warm(module, sizes) -> None:
     """Compile (or load from the cache) the kernel's only signature, on an empty range."""
     z = np.zeros(2)
-    (np_, nq, nz, nm) = sizes
+    (np_, nq, nz, nm, ne) = sizes
     execute(module, np.zeros((1, np_)), np.zeros((1, nq)), np.zeros(1, np.int64),
             np.zeros((1, nz)), np.zeros((1, 2)), (z, z, z), (z, z, z), 1.0, 0, 1, 1, True,
             np.zeros((1, 6 + nz, 1)), 0.0, (0, 0, 1), n_threads=1, i_range=(0, 0),
-            model_rows=np.zeros((1, nm)), control=(1, 0, np.zeros(4)), sensor=None)
+            model_rows=np.zeros((1, nm)), expression_rows=np.zeros((1, ne)),
+            control=(1, 0, np.zeros(4)), sensor=None)

@@ -87,7 +87,7 @@ STATUS = OUT_FIELDS.index("status")
 
 @jitable
 def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-        mismatch, realistic, p, q, qm, z, i, y1, y2, r, dr, ddr, rh, drh, ddrh, dt, n, scheme,
+        mismatch, realistic, p, q, qm, z, w, i, y1, y2, r, dr, ddr, rh, drh, ddrh, dt, n, scheme,
         every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort, done, mask, act,
         period, delay, line, sen, seed, tid):
     """The closed loop from ``(y1, y2)`` over ``n`` steps of ``dt`` (see the module docstring).
@@ -99,7 +99,8 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
     them (samples ``j_lo..j_hi`` by ``stride`` count for TV and effort); ``out[i]`` receives
     :data:`OUT_FIELDS` at the end. ``p, q, qm`` are the trajectories' parameters (law, plant,
     nominal model) and ``z`` their controller state (:mod:`ffntsm_cli.engine.parameters`),
-    ``stateful`` whether the law takes it and ``mismatch`` whether the law sees the model
+    ``w`` the named constants of the disturbance (a tuple, one value per name), ``stateful``
+    whether the law takes ``z`` and ``mismatch`` whether the law sees the model
     (:func:`ffntsm_cli.engine.steps.point`). ``realistic``, ``act``, ``period``, ``delay``
     and ``line``: the sampling, delay and actuator (module docstring); ``sen``, ``seed``,
     ``tid``: the sensor (:func:`ffntsm_cli.engine.realistic.measure`), its seed and the
@@ -145,7 +146,7 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                     next_ctl += period
                     ua, astate = command(line, m, delay, u, astate, h, act)
                     m += 1
-            g1, g2 = derivative(dist, first_order, t, y1, y2, f, b, ua)
+            g1, g2 = derivative(dist, w, first_order, t, y1, y2, f, b, ua)
             if check(fault, fault_code(y1, g1, ua, valid(q, y1, g1)), t, y1, g1):
                 break
             x2_rec = g1
@@ -177,12 +178,12 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
             if k == n:
                 break
             if scheme == RK4_CONTINUOUS:
-                y1, y2, z = advance_continuous(point_at, law, terms, mterms, dist, p, q, qm, z,
-                                               first_order, stateful, mismatch, t, dt, y1, y2,
+                y1, y2, z = advance_continuous(point_at, law, terms, mterms, dist, w, p, q, qm,
+                                               z, first_order, stateful, mismatch, t, dt, y1, y2,
                                                g1, g2, dz, rh[k], drh[k], ddrh[k], r[k + 1],
                                                dr[k + 1], ddr[k + 1], fault)
             else:
-                y1, y2 = advance_held(terms, dist, q, first_order, scheme, t, dt, y1, y2, g1,
+                y1, y2 = advance_held(terms, dist, w, q, first_order, scheme, t, dt, y1, y2, g1,
                                       g2, ua)
                 if stateful:
                     z = zaxpy(z, dt, dz)  # dz held with u (module docstring)

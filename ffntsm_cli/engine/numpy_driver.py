@@ -38,11 +38,17 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
     (:data:`ffntsm_cli.engine.loop.OUT_FIELDS`). With a record, the first fault raises (the
     earliest of the groups'); without, failed trajectories go on as NaN until the end (their
     summaries are discarded). ``control``: ``(realistic, period, delay, act)``, ``sensor``:
-    ``(sen, seed, tid)`` (:mod:`ffntsm_cli.engine.realistic`).
+    ``(sen, seed, tid)`` (:mod:`ffntsm_cli.engine.realistic`; ``seed`` one for all or one
+    per trajectory). The disturbance is called as ``disturbance(t, x1, x2, *w)`` with the
+    group's named constants ``w`` (none without them).
     """
     groups = parameters.groups()
+
+    def row(i):
+        return (*parameters.row(i), parameters.constant_row(i))
+
     if len(groups) == 1:
-        return _run_group(plant, controller, disturbance, x0, parameters.row(0), z0, ref,
+        return _run_group(plant, controller, disturbance, x0, row(0), z0, ref,
                           ref_half, dt, n, scheme, every, record, rec, threshold, selection,
                           progress, np.arange(x0.shape[0]), x0.shape[0],
                           (model, parameters.model_row(0)), control, sensor)
@@ -53,7 +59,7 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
             lambda f, g=g: progress((g + f) / len(groups)))
         sub = np.empty((idx.size, *rec.shape[1:])) if record else rec
         try:
-            out[idx] = _run_group(plant, controller, disturbance, x0[idx], parameters.row(idx[0]),
+            out[idx] = _run_group(plant, controller, disturbance, x0[idx], row(idx[0]),
                                   z0[idx], ref, ref_half, dt, n, scheme, every, record, sub,
                                   threshold, selection, part, idx, x0.shape[0],
                                   (model, parameters.model_row(idx[0])), control, sensor)
@@ -71,8 +77,8 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
                every, record, rec, threshold, selection, progress, index, batch,
                nominal=(None, ()), control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None)):
     """:func:`run_numpy` on the trajectories ``index`` of the batch of ``batch``, which share
-    the parameters ``row = (p, q)`` and ``nominal = (model, q^)`` (no model: None;
-    ``index`` numbers them in the messages)."""
+    the parameters ``row = (p, q, w)`` (``w``: the named constants) and
+    ``nominal = (model, q^)`` (no model: None; ``index`` numbers them in the messages)."""
     label = controller.label
     first_order = plant.first_order
     n_traj = x0.shape[0]
@@ -116,15 +122,20 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
 
     # progress about every hundredth of the run (a power of two of steps)
     mask = (1 << (max(1, n // 100).bit_length() - 1)) - 1
-    p, q = row
+    p, q, w = row
     realistic, period, delay, act = control
     sen, seed, tid = sensor
     tid = index if tid is None else tid[index]
+    seed = seed[index] if np.ndim(seed) else seed
+
+    def dist(t, x1, x2, w):
+        return disturbance(t, x1, x2, *w)
+
     z = tuple(z0.T)  # the controller state, one array per state (none for a stateless law)
     # faults are found by the checks, not by numpy's warnings
     with np.errstate(all="ignore"):
-        run(law, terms, mterms, valid, disturbance, point_at, check, tick, first_order,
-            len(z) > 0, mismatch, realistic, p, q, qm, z, slice(None), x0[:, 0].copy(),
+        run(law, terms, mterms, valid, dist, point_at, check, tick, first_order,
+            len(z) > 0, mismatch, realistic, p, q, qm, z, w, slice(None), x0[:, 0].copy(),
             x0[:, 1].copy(), *ref, *ref_half, dt, n, scheme, every, record, rec, threshold,
             *selection, out, fault, None, None, mask, act, period, delay,
             delay_line(delay, n_traj), sen, seed, tid)

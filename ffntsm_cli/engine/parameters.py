@@ -13,7 +13,9 @@ experiment) is one more field read the same way: :attr:`ParameterBlock.model`, t
 the model's terms, None when the law sees the plant itself (then every driver runs the loop
 without a model, :func:`ffntsm_cli.engine.steps.point`). So a study that varies the plant's
 rows while the model's stay at their nominal values gives each trajectory its own true plant
-under one nominal controller.
+under one nominal controller. The experiment's named constants (``parameters:``, read by the
+disturbance and the reference) are one more: :attr:`ParameterBlock.expression`, so that a
+study of ``parameters.D`` gives each trajectory its own value without a kernel per value.
 
 :func:`controller_state` is the controller's initial state per trajectory, shape ``(N, nz)``
 with ``nz = len(controller.state_names)``: zero columns for a stateless controller. The
@@ -65,39 +67,49 @@ class ParameterBlock:
     model : ndarray, shape (G, len(q^)), or None
         Row ``g``: the nominal model's terms' parameter vector, which the law sees in place of
         the plant's (``model[index[i]]``); None when the law sees the plant itself.
+    expression : ndarray, shape (G, ne), or None
+        Row ``g``: the values of the experiment's named constants (``parameters:``, in their
+        order) that the disturbance and the reference read; None without constants.
     """
 
     controller: np.ndarray
     plant: np.ndarray
     index: np.ndarray
     model: np.ndarray | None = None
+    expression: np.ndarray | None = None
 
     def __post_init__(self):
         c, q = (np.ascontiguousarray(v, dtype=np.float64) for v in (self.controller, self.plant))
         index = np.ascontiguousarray(self.index, dtype=np.int64)
         m = None if self.model is None else np.ascontiguousarray(self.model, dtype=np.float64)
-        if c.ndim != 2 or q.ndim != 2 or c.shape[0] != q.shape[0] or index.ndim != 1 or (
-                m is not None and (m.ndim != 2 or m.shape[0] != c.shape[0])):
+        e = (None if self.expression is None
+             else np.ascontiguousarray(self.expression, dtype=np.float64))
+        if c.ndim != 2 or q.ndim != 2 or c.shape[0] != q.shape[0] or index.ndim != 1 or any(
+                v is not None and (v.ndim != 2 or v.shape[0] != c.shape[0]) for v in (m, e)):
             raise ValueError(f"a parameter block has rows of controller and plant parameters "
                              f"(and of the model's, if any) and one row index per trajectory; "
                              f"got controller {c.shape}, plant {q.shape}, model "
                              f"{None if m is None else m.shape} and index {index.shape}")
         if index.size and (index.min() < 0 or index.max() >= c.shape[0]):
             raise ValueError(f"row indices must lie in [0, {c.shape[0]})")
-        for name, v in (("controller", c), ("plant", q), ("index", index), ("model", m)):
+        for name, v in (("controller", c), ("plant", q), ("index", index), ("model", m),
+                        ("expression", e)):
             if v is not None:
                 v.setflags(write=False)
             object.__setattr__(self, name, v)
 
     @classmethod
     def of(cls, controller, plant, n: int, *, controller_rows=None, plant_rows=None,
-           model=None, model_rows=None) -> ParameterBlock:
+           model=None, model_rows=None, constants=None,
+           constant_rows=None) -> ParameterBlock:
         """The block of a batch of ``n``: every trajectory with the plugins' own vectors, unless
         ``controller_rows`` / ``plant_rows`` / ``model_rows`` (shape ``(n, len)``, or one
         vector for all) say otherwise (equal rows are stored once, in the order of their
         first trajectory). ``model``: the controller's nominal plant, when it is not
         ``plant`` itself (its rows default to its own vector, whatever ``plant_rows`` are);
-        None, or ``plant``, for a law that sees the plant."""
+        None, or ``plant``, for a law that sees the plant. ``constants``: the file's values of
+        the named constants (their default rows; None or empty: no constants), and
+        ``constant_rows`` their rows (shape ``(n, len(constants))``)."""
         ck, pk = pure(controller), pure(plant)
         own_c = np.empty(0) if ck is None else np.asarray(ck.params, dtype=np.float64)
         own_q = np.empty(0) if pk is None else np.asarray(pk.params, dtype=np.float64)
@@ -107,14 +119,23 @@ class ParameterBlock:
             own_m = np.empty(0) if mk is None else np.asarray(mk.params, dtype=np.float64)
         elif model_rows is not None:
             raise ValueError("model parameters given without a model other than the plant")
-        if controller_rows is None and plant_rows is None and model_rows is None:
+        own_e = None if constants is None or len(constants) == 0 else np.asarray(
+            constants, dtype=np.float64)
+        if own_e is None and constant_rows is not None:
+            raise ValueError("constant rows given without named constants")
+        if (controller_rows is None and plant_rows is None and model_rows is None
+                and constant_rows is None):
             return cls(own_c[None, :], own_q[None, :], np.zeros(n, np.int64),
-                       None if own_m is None else own_m[None, :])
+                       None if own_m is None else own_m[None, :],
+                       None if own_e is None else own_e[None, :])
         c = _rows(own_c if controller_rows is None else controller_rows, n)
         q = _rows(own_q if plant_rows is None else plant_rows, n)
         parts = [("controller", c, own_c), ("plant", q, own_q)]
         if own_m is not None:
             parts.append(("model", _rows(own_m if model_rows is None else model_rows, n), own_m))
+        if own_e is not None:
+            parts.append(("constants", _rows(own_e if constant_rows is None else constant_rows,
+                                             n), own_e))
         for name, got, own in parts:
             if got.shape != (n, own.size):
                 raise ValueError(f"{name} parameters: expected shape ({n}, {own.size}), got "
@@ -126,8 +147,10 @@ class ParameterBlock:
         rank[order] = np.arange(order.size)
         rows = rows[order]
         nc, nq = own_c.size, own_q.size
+        nm = 0 if own_m is None else own_m.size
         return cls(rows[:, :nc], rows[:, nc:nc + nq], rank[inverse.ravel()],
-                   None if own_m is None else rows[:, nc + nq:])
+                   None if own_m is None else rows[:, nc + nq:nc + nq + nm],
+                   None if own_e is None else rows[:, nc + nq + nm:])
 
     @property
     def n(self) -> int:
@@ -152,9 +175,20 @@ class ParameterBlock:
         """The model's rows, ``(G, 0)`` without a model (what the kernel reads)."""
         return np.zeros((self.controller.shape[0], 0)) if self.model is None else self.model
 
+    def constant_row(self, i: int) -> tuple[float, ...]:
+        """The named constants' values of trajectory ``i`` (empty without constants)."""
+        return () if self.expression is None else tuple(
+            float(v) for v in self.expression[self.index[i]])
+
+    def constant_rows(self) -> np.ndarray:
+        """The constants' rows, ``(G, 0)`` without constants (what the kernel reads)."""
+        return (np.zeros((self.controller.shape[0], 0)) if self.expression is None
+                else self.expression)
+
     def take(self, idx) -> ParameterBlock:
         """The block of the trajectories ``idx``."""
-        return ParameterBlock(self.controller, self.plant, self.index[idx], self.model)
+        return ParameterBlock(self.controller, self.plant, self.index[idx], self.model,
+                              self.expression)
 
     def groups(self) -> list[np.ndarray]:
         """The trajectories that share a row, as index arrays, by row: ``[arange(N)]`` when

@@ -26,10 +26,12 @@ Both give the same numbers to rounding (``tests/test_kernels.py``).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ffntsm_cli.engine import steps
-from ffntsm_cli.engine.loop import OUT_FIELDS
+from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS
 from ffntsm_cli.engine.numpy_driver import reason, run_numpy
 from ffntsm_cli.engine.options import ENGINES, SimulationOptions
 from ffntsm_cli.engine.parameters import ParameterBlock, controller_state, pure
@@ -45,7 +47,7 @@ from ffntsm_cli.engine.steps import (
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
 
 __all__ = ["B_MIN", "BLOWUP", "ENGINES", "METHODS", "RECORDED", "ParameterBlock",
-           "SimulationOptions", "Summary", "Trajectory", "simulate"]
+           "SimulationOptions", "Summary", "Trajectory", "constants_of", "simulate"]
 
 #: ``auto`` runs the numpy loop below this much work (trajectory-steps, weighted for batches;
 #: see :func:`_work`): about 0.3 s of numpy, what loading numba and a cached kernel costs.
@@ -54,7 +56,7 @@ KERNEL_MIN_WORK = 2000
 
 def simulate(plant, controller, reference, disturbance, x0, options: SimulationOptions, *,
              progress=None, parameters: ParameterBlock | None = None, model=None,
-             trajectories=None):
+             trajectories=None, sensor_seeds=None):
     """Integrate the closed loop from a batch of initial states.
 
     Parameters
@@ -68,7 +70,11 @@ def simulate(plant, controller, reference, disturbance, x0, options: SimulationO
         ``x1d(t)`` with exact derivatives.
     disturbance : callable
         ``d(t, x1, x2)``, vectorised (a :class:`~ffntsm_cli.model.signals.Disturbance` also
-        gives the kernel its printed expression).
+        gives the kernel its printed expression). A reference or disturbance with named
+        constants (``names``, ``values``: :mod:`ffntsm_cli.model.signals`) is called as
+        ``d(t, x1, x2, *w)`` with each trajectory's values ``w`` (the block's
+        :attr:`~ffntsm_cli.engine.parameters.ParameterBlock.expression`, by default the
+        file's); the two must name the same constants when both have some.
     x0 : array_like, shape (2,) or (N, 2)
         Initial states.
     options : SimulationOptions
@@ -89,6 +95,10 @@ def simulate(plant, controller, reference, disturbance, x0, options: SimulationO
     trajectories : array_like of int, shape (N,), optional
         Each trajectory's index in the run, which numbers its sensor noise
         (:func:`ffntsm_cli.engine.realistic.measure`); default ``0..N-1``.
+    sensor_seeds : array_like of int, shape (N,), optional
+        Each trajectory's sensor noise seed (a study of ``sensor.seed``); default
+        ``options.sensor_seed`` for every one. The noise of trajectory ``i`` at sample ``m``
+        and channel ``c`` is the draw ``(sensor_seeds[i], trajectories[i], m, c)``.
 
     Returns
     -------
@@ -112,8 +122,16 @@ def simulate(plant, controller, reference, disturbance, x0, options: SimulationO
         raise ValueError(f"x0 must have shape (N, 2), got {x0.shape}")
     if model is plant:
         model = None
+    names, values = constants_of(reference, disturbance)
     if parameters is None:
-        parameters = ParameterBlock.of(controller, plant, x0.shape[0], model=model)
+        parameters = ParameterBlock.of(controller, plant, x0.shape[0], model=model,
+                                       constants=values)
+    elif names and parameters.expression is None:
+        parameters = replace(parameters, expression=np.broadcast_to(
+            np.asarray(values, dtype=float), (parameters.controller.shape[0], len(values))))
+    if parameters.constant_rows().shape[1] != len(names):
+        raise ValueError(f"parameters: {parameters.constant_rows().shape[1]} named constants "
+                         f"per row for the signals' {len(names)} ({', '.join(names)})")
     if parameters.n != x0.shape[0]:
         raise ValueError(f"parameters: {parameters.n} trajectories for {x0.shape[0]} initial "
                          f"states")
@@ -125,8 +143,30 @@ def simulate(plant, controller, reference, disturbance, x0, options: SimulationO
     tid = np.arange(x0.shape[0]) if trajectories is None else np.asarray(trajectories, np.int64)
     if tid.shape != (x0.shape[0],) or np.any(tid < 0):
         raise ValueError(f"trajectories: {x0.shape[0]} indices >= 0 expected")
+    seeds = np.full(x0.shape[0], options.sensor_seed, np.int64) if sensor_seeds is None else (
+        np.asarray(sensor_seeds, np.int64))
+    if seeds.shape != (x0.shape[0],) or np.any(seeds < 0):
+        raise ValueError(f"sensor_seeds: {x0.shape[0]} seeds >= 0 expected")
     return METHODS[options.method](plant, controller, reference, disturbance, x0, options,
-                                   progress, parameters, model, tid)
+                                   progress, parameters, model, (tid, seeds))
+
+
+def constants_of(reference, disturbance) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The named constants of the signals: ``(names, the file's values)`` of the disturbance,
+    else of the reference (empty for plain callables).
+
+    Raises
+    ------
+    ValueError
+        When both have constants and they differ.
+    """
+    got = [(tuple(getattr(x, "names", ())), tuple(getattr(x, "values", ())))
+           for x in (disturbance, reference)]
+    with_names = [g for g in got if g[0]]
+    if len({g for g in with_names}) > 1:
+        raise ValueError(f"the reference and the disturbance have different named constants: "
+                         f"{with_names[1]} and {with_names[0]}")
+    return with_names[0] if with_names else ((), ())
 
 
 def _check_model(plant, model, controller, options) -> None:
@@ -143,9 +183,9 @@ def _check_model(plant, model, controller, options) -> None:
 
 
 def _adaptive(plant, controller, reference, disturbance, x0, options, progress, parameters,
-              model=None, tid=None):
+              model=None, keys=None):
     """``method = "adaptive"``: :func:`ffntsm_cli.engine.adaptive.simulate_adaptive` (no
-    sensor: ``tid`` unused)."""
+    sensor: ``keys`` unused; one row of the block for the batch, named constants included)."""
     from ffntsm_cli.engine.adaptive.driver import ADAPTIVE_ENGINE, simulate_adaptive
 
     try:
@@ -158,28 +198,27 @@ def _adaptive(plant, controller, reference, disturbance, x0, options, progress, 
 
 
 def _fixed_step(plant, controller, reference, disturbance, x0, options, progress, parameters,
-                model=None, tid=None):
-    """``method = "rk4"`` or ``"euler"``: the compiled kernel or the numpy loop."""
+                model=None, keys=None):
+    """``method = "rk4"`` or ``"euler"``: the compiled kernel or the numpy loop.
+
+    ``keys``: ``(tid, seeds)``, each trajectory's index in the run and its sensor noise seed.
+    The trajectories whose reference differs (a reference that reads named constants the block
+    varies) run as separate batches of the same kernel, each with its own reference grid.
+    """
     o = options
-    dt, engine, record, threshold = o.dt, o.engine, o.record, o.threshold
+    dt, engine, record = o.dt, o.engine, o.record
     scheme = scheme_code(o.method, o.control_update)
-    n = o.steps
-    every = o.record_every
+    n, every = o.steps, o.record_every
     z0 = controller_state(controller, x0.shape[0])
     n_rec = n // every + 1
     t_rec = np.arange(0, n + 1, every) * dt
-
-    # the reference and its derivatives on every time the loop will need
-    ref = _reference_grid(reference, n, dt, 0.0)
-    ref_half = ref
-    if scheme == steps.RK4_CONTINUOUS:
-        ref_half = _reference_grid(reference, n, dt, 0.5)
+    names, _ = constants_of(reference, disturbance)
     selection = _selection(t_rec, dt * every, o.sample_step, o.window)
 
     module, note = None, "engine: numpy requested"
     if engine != "numpy":
         module, note = _kernel_for(plant, controller, disturbance, x0.shape[0], n, engine,
-                                   parameters, z0, model, o.realistic)
+                                   parameters, z0, model, o.realistic, names)
         if module is None and engine == "kernel":
             raise FfntsmError(f"controller '{controller.label}': no compiled kernel: {note}")
     info = {"engine": "kernel" if module is not None else "numpy", "engine_note": note}
@@ -188,24 +227,28 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     nm = 2 * int(o.sensor is not None)  # the measured x1, x2 after it
     rows = 6 + nz + na + nm
     rec = np.empty((x0.shape[0], rows, n_rec)) if record else np.zeros((1, rows, 1))
-    args = (ref, ref_half, dt, n, scheme, every, record, rec, threshold, selection)
-    control, sensor = control_args(o), sensor_args(o, tid)
+    tid, seeds = (np.arange(x0.shape[0]), np.zeros(x0.shape[0], np.int64)) if keys is None \
+        else keys
+    run = (module, plant, controller, disturbance, model, o, scheme, selection, progress)
+    groups = reference_groups(reference, names, parameters)
     try:
-        if module is not None:
-            from ffntsm_cli.engine import kernels
-
-            out = kernels.execute(module, parameters.controller, parameters.plant,
-                                  parameters.index, z0, x0, *args, n_threads=o.threads,
-                                  progress=progress, model_rows=parameters.model_rows(),
-                                  control=control, sensor=sensor)
+        if len(groups) == 1:
+            ref = _grids(reference, n, dt, scheme, groups[0][1])
+            out = _run_part(run, x0, parameters, z0, rec, tid, seeds, *ref)
         else:
-            out = run_numpy(plant, controller, disturbance, x0, parameters, z0, *args,
-                             progress, model, (o.realistic, *control), sensor)
+            out = np.empty((x0.shape[0], NOUT))
+            for idx, w in groups:
+                ref = _grids(reference, n, dt, scheme, w)
+                sub = np.empty((idx.size, *rec.shape[1:])) if record else rec
+                out[idx] = _run_part(run, x0[idx], parameters.take(idx), z0[idx], sub,
+                                     tid[idx], seeds[idx], *ref)
+                if record:
+                    rec[idx] = sub
         if progress is not None:
             progress(1.0)
         if not record:
             step = dt * every if o.sample_step is None else o.sample_step
-            summary = _summary(controller.label, plant, out, threshold, step, info)
+            summary = _summary(controller.label, plant, out, o.threshold, step, info)
             summary.reasons = [r + _reference_blame(reference, dt, t)
                                for r, t in zip(summary.reasons, summary.fault_time, strict=True)]
             return summary
@@ -221,13 +264,56 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     applied = rec[:, 6 + nz, :].T if na else None
     measured = {f"{x}_measured": rec[:, 7 + nz + c, :].T if nm else None
                 for c, x in enumerate(("x1", "x2"))}
-    return Trajectory(label=controller.label, t=t_rec, x1d=ref[0][::every][:n_rec].copy(),
+    return Trajectory(label=controller.label, t=t_rec, x1d=ref[0][0][::every][:n_rec].copy(),
                       dt=dt * every, info=info, state=state, u_applied=applied, **measured,
                       **names)
 
 
+def _grids(reference, n, dt, scheme, w):
+    """The reference grids at ``k dt`` and (continuous scheme) ``(k + 1/2) dt``, with the
+    constants ``w`` (the file's when empty)."""
+    ref = _reference_grid(reference, n, dt, 0.0, w)
+    half = _reference_grid(reference, n, dt, 0.5, w) if scheme == steps.RK4_CONTINUOUS else ref
+    return ref, half
+
+
+def _run_part(run, x0, parameters, z0, rec, tid, seeds, ref, ref_half):
+    """``out`` of one batch sharing its reference grids: the kernel's or the numpy loop's."""
+    module, plant, controller, disturbance, model, o, scheme, selection, progress = run
+    args = (ref, ref_half, o.dt, o.steps, scheme, o.record_every, o.record, rec, o.threshold,
+            selection)
+    control = control_args(o)
+    sen, _, _ = sensor_args(o, tid)
+    if module is not None:
+        from ffntsm_cli.engine import kernels
+
+        return kernels.execute(module, parameters.controller, parameters.plant,
+                               parameters.index, z0, x0, *args, n_threads=o.threads,
+                               progress=progress, model_rows=parameters.model_rows(),
+                               expression_rows=parameters.constant_rows(), control=control,
+                               sensor=(sen, seeds, tid))
+    return run_numpy(plant, controller, disturbance, x0, parameters, z0, *args, progress,
+                     model, (o.realistic, *control), (sen, seeds, tid))
+
+
+def reference_groups(reference, names, parameters) -> list[tuple[np.ndarray, tuple]]:
+    """The trajectories sharing a reference: ``[(indices, w)]``, ``w`` the constants' values
+    (``()``: the file's) when the reference reads constants the block varies, else one group of
+    all with ``()``."""
+    used = [names.index(c) for c in getattr(reference, "uses", lambda: ())()]
+    if not used or parameters.expression is None:
+        return [(np.arange(parameters.n), ())]
+    keys = parameters.expression[parameters.index][:, used]
+    rows, inverse = np.unique(keys, axis=0, return_inverse=True)
+    if rows.shape[0] == 1:
+        return [(np.arange(parameters.n), parameters.constant_row(0))]
+    inverse = inverse.ravel()
+    return [(np.flatnonzero(inverse == g), parameters.constant_row(int(np.argmax(inverse == g))))
+            for g in range(rows.shape[0])]
+
+
 #: The integration methods: ``options.method`` -> its driver ``(plant, controller, reference,
-#: disturbance, x0, options, progress, parameters, model, tid)`` (the names:
+#: disturbance, x0, options, progress, parameters, model, keys)`` (the names:
 #: :data:`~ffntsm_cli.engine.options.METHOD_NAMES`).
 METHODS = {"rk4": _fixed_step, "euler": _fixed_step, "adaptive": _adaptive}
 
@@ -270,15 +356,15 @@ def _reference_blame(reference, dt, t) -> str:
 _GRIDS: dict = {}
 
 
-def _reference_grid(reference, n, dt, offset):
-    """``reference((k + offset) dt)`` for ``k = 0..n`` as read-only float arrays, remembered
-    for the last few grids (the controllers of one experiment share them)."""
-    key = (id(reference), n, dt, offset)
+def _reference_grid(reference, n, dt, offset, w=()):
+    """``reference((k + offset) dt, *w)`` for ``k = 0..n`` as read-only float arrays,
+    remembered for the last few grids (the controllers of one experiment share them)."""
+    key = (id(reference), n, dt, offset, tuple(w))
     hit = _GRIDS.get(key)
     if hit is not None and hit[0] is reference:
         return hit[1]
     grid = tuple(np.array(np.broadcast_to(v, (n + 1,)), dtype=float)
-                 for v in reference((np.arange(n + 1) + offset) * dt))
+                 for v in reference((np.arange(n + 1) + offset) * dt, *w))
     for v in grid:
         v.setflags(write=False)
     if n > 1_000_000:  # not worth keeping hundreds of MB alive
@@ -298,7 +384,7 @@ def _work(n_traj: int, n: int, groups: int = 1) -> float:
 
 
 def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z0, model=None,
-                realistic=False):
+                realistic=False, names=()):
     """The kernel module for this run, or ``(None, why not)``."""
     if engine == "auto" and _work(n_traj, n, len(np.unique(parameters.index))) < KERNEL_MIN_WORK:
         return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
@@ -317,7 +403,8 @@ def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z
 
     sizes = (parameters.controller.shape[1], parameters.plant.shape[1], z0.shape[1])
     return kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, src, sizes,
-                        None if mk is None else (mk.terms, parameters.model.shape[1]), realistic)
+                        None if mk is None else (mk.terms, parameters.model.shape[1]), realistic,
+                        constants=names)
 
 
 def _selection(t_rec, dt_rec, sample_step, window):

@@ -12,7 +12,8 @@ kernel: the compiled pure functions):
 * ``law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``,
 * ``terms(q, t, y1, y2) -> (f, b)`` (the true plant's; ``mterms``, of the same signature,
   the controller's nominal model's, :func:`point`),
-* ``dist(t, x1, x2) -> d``.
+* ``dist(t, x1, x2, w) -> d``, ``w`` the tuple of the experiment's named constants
+  (``parameters:``; the empty tuple without them), one value per name.
 
 One engine serves both kinds of plant. The state is ``(y1, y2)``: ``(x1, x2)`` for a
 second-order plant, ``y1' = y2, y2' = f + b u + d``; ``(x1, 0)`` for a first-order one,
@@ -131,42 +132,44 @@ def zrk4(z, dt, a, b, c, d):
 
 
 @jitable
-def derivative(dist, first_order, t, y1, y2, f, b, u):
-    """``(y1', y2')`` from the plant terms ``f, b`` at ``(t, y1, y2)`` and the input ``u``."""
+def derivative(dist, w, first_order, t, y1, y2, f, b, u):
+    """``(y1', y2')`` from the plant terms ``f, b`` at ``(t, y1, y2)`` and the input ``u``
+    (the disturbance with the constants ``w``)."""
     v = y2
     if first_order:
         v = f
-    a = f + b * u + dist(t, y1, v)
+    a = f + b * u + dist(t, y1, v, w)
     if first_order:
         return a, 0.0
     return y2, a
 
 
 @jitable
-def accel(terms, dist, q, first_order, t, y1, y2, u):
+def accel(terms, dist, w, q, first_order, t, y1, y2, u):
     """``(y1', y2')`` at ``(t, y1, y2)`` with the input ``u`` held."""
     f, b = terms(q, t, y1, y2)
-    return derivative(dist, first_order, t, y1, y2, f, b, u)
+    return derivative(dist, w, first_order, t, y1, y2, f, b, u)
 
 
 @jitable
-def advance_held(terms, dist, q, first_order, scheme, t, dt, y1, y2, g1, g2, u):
+def advance_held(terms, dist, w, q, first_order, scheme, t, dt, y1, y2, g1, g2, u):
     """One ``EULER`` or ``RK4`` step from ``(y1, y2)`` at ``t``, whose derivative is
     ``(g1, g2)``, with ``u`` held over the step (sampled-data control)."""
     if scheme == EULER:
         return y1 + dt * g1, y2 + dt * g2
     h = 0.5 * dt
     th = t + h
-    b1, b2 = accel(terms, dist, q, first_order, th, y1 + h * g1, y2 + h * g2, u)
-    c1, c2 = accel(terms, dist, q, first_order, th, y1 + h * b1, y2 + h * b2, u)
-    d1, d2 = accel(terms, dist, q, first_order, t + dt, y1 + dt * c1, y2 + dt * c2, u)
+    b1, b2 = accel(terms, dist, w, q, first_order, th, y1 + h * g1, y2 + h * g2, u)
+    c1, c2 = accel(terms, dist, w, q, first_order, th, y1 + h * b1, y2 + h * b2, u)
+    d1, d2 = accel(terms, dist, w, q, first_order, t + dt, y1 + dt * c1, y2 + dt * c2, u)
     return (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
             y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
 
 
 @jitable
-def advance_continuous(point_at, law, terms, mterms, dist, p, q, qm, z, first_order, stateful,
-                       mismatch, t, dt, y1, y2, g1, g2, dz, rh, drh, ddrh, r1, dr1, ddr1, fault):
+def advance_continuous(point_at, law, terms, mterms, dist, w, p, q, qm, z, first_order,
+                       stateful, mismatch, t, dt, y1, y2, g1, g2, dz, rh, drh, ddrh, r1, dr1,
+                       ddr1, fault):
     """One ``RK4_CONTINUOUS`` step: as :func:`advance_held`, with ``u`` re-evaluated at the
     inner stages through ``point_at``, the reference at ``t + dt/2`` (``rh, drh, ddrh``) and at
     ``t + dt`` (``r1, dr1, ddr1``). ``point_at`` is :func:`point` plus the engine's check of
@@ -181,19 +184,19 @@ def advance_continuous(point_at, law, terms, mterms, dist, p, q, qm, z, first_or
         zs = zaxpy(z, h, dz)
     ub, _, f, b, _, dzb = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
                                    mismatch, th, s1, s2, rh, drh, ddrh, fault)
-    b1, b2 = derivative(dist, first_order, th, s1, s2, f, b, ub)
+    b1, b2 = derivative(dist, w, first_order, th, s1, s2, f, b, ub)
     s1, s2 = y1 + h * b1, y2 + h * b2
     if stateful:
         zs = zaxpy(z, h, dzb)
     uc, _, f, b, _, dzc = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
                                    mismatch, th, s1, s2, rh, drh, ddrh, fault)
-    c1, c2 = derivative(dist, first_order, th, s1, s2, f, b, uc)
+    c1, c2 = derivative(dist, w, first_order, th, s1, s2, f, b, uc)
     s1, s2 = y1 + dt * c1, y2 + dt * c2
     if stateful:
         zs = zaxpy(z, dt, dzc)
     ud, _, f, b, _, dzd = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
                                    mismatch, t + dt, s1, s2, r1, dr1, ddr1, fault)
-    d1, d2 = derivative(dist, first_order, t + dt, s1, s2, f, b, ud)
+    d1, d2 = derivative(dist, w, first_order, t + dt, s1, s2, f, b, ud)
     if stateful:
         z = zrk4(z, dt, dz, dzb, dzc, dzd)
     return (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),

@@ -1,6 +1,13 @@
 """The reference ``x1d(t)`` and the disturbance ``d(t, x1, x2)`` of an experiment, given as
 expressions (:mod:`ffntsm_cli.model.expressions`) whose printed texts are cached
-(:mod:`ffntsm_cli.model.expression_cache`)."""
+(:mod:`ffntsm_cli.model.expression_cache`).
+
+Both may use the experiment's named constants (``parameters: {D: 1}``): they are free
+variables of the expression after ``t`` (and ``x1, x2``), in the order of the map, so that
+the printed texts keep them as names and the engine gives their values per trajectory
+(:attr:`ffntsm_cli.engine.parameters.ParameterBlock.expression`). Called without values, a
+signal uses the file's (:attr:`Reference.values`).
+"""
 
 from __future__ import annotations
 
@@ -24,8 +31,9 @@ __all__ = ["Reference", "Disturbance", "reference_texts", "check_disturbance",
 
 
 @functools.lru_cache(maxsize=64)
-def reference_texts(source: str) -> tuple[str, str, str]:
-    """The printed ``x1d``, ``x1d'``, ``x1d''`` of a reference expression in ``t``.
+def reference_texts(source: str, names: tuple[str, ...] = ()) -> tuple[str, str, str]:
+    """The printed ``x1d``, ``x1d'``, ``x1d''`` of a reference expression in ``t`` (and the
+    named constants ``names``).
 
     Raises
     ------
@@ -34,7 +42,7 @@ def reference_texts(source: str) -> tuple[str, str, str]:
         two derivatives is not an ordinary function of ``t`` (``abs`` and ``sign`` give a
         Dirac delta): the controllers need ``x1d''`` (eq. (16)).
     """
-    ex = Expression.parse(source, ("t",))
+    ex = Expression.parse(source, ("t", *names))
     texts = derivative_texts(ex, "t", (0, 1, 2))
     if texts is not None:
         return texts
@@ -48,11 +56,16 @@ def reference_texts(source: str) -> tuple[str, str, str]:
     raise AssertionError("unreachable: derivative_texts failed but every text printed")
 
 
-def check_disturbance(source: str) -> None:
-    """Refuse a disturbance expression in ``t, x1, x2`` that :func:`check_expression` refuses
-    or that folds to an infinity, NaN or a complex number (the printed text is cached, as
-    :class:`Disturbance` needs it)."""
-    derivative_texts(Expression.parse(source, DISTURBANCE_VARIABLES), "t", (0,))
+def check_disturbance(source: str, names: tuple[str, ...] = ()) -> None:
+    """Refuse a disturbance expression in ``t, x1, x2`` (and the named constants ``names``)
+    that :func:`check_expression` refuses or that folds to an infinity, NaN or a complex
+    number (the printed text is cached, as :class:`Disturbance` needs it)."""
+    derivative_texts(Expression.parse(source, (*DISTURBANCE_VARIABLES, *names)), "t", (0,))
+
+
+def _constants(parameters) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    items = dict(parameters or {})
+    return tuple(items), tuple(float(v) for v in items.values())
 
 
 #: The variables of a disturbance ``d(t, x1, x2)``.
@@ -65,23 +78,45 @@ class Reference:
     Parameters
     ----------
     source : str
-        Expression in ``t``.
+        Expression in ``t`` (and the names of ``parameters``).
+    parameters : dict of str to float, optional
+        The named constants the expression may use, with the file's values.
+
+    Attributes
+    ----------
+    names, values : tuple
+        The constants' names and the file's values, in the order of ``parameters``.
     """
 
-    def __init__(self, source: str):
-        self.expression = ex = Expression.parse(source, ("t",))
+    def __init__(self, source: str, parameters: dict | None = None):
+        self.names, self.values = _constants(parameters)
+        self.expression = ex = Expression.parse(source, ("t", *self.names))
         self.value, self.first, self.second = (
-            ex.compile_text(x) for x in reference_texts(ex.source))
+            ex.compile_text(x) for x in reference_texts(ex.source, self.names))
 
-    def __call__(self, t):
-        """``(x1d, x1d', x1d'')`` at times ``t`` (array).
+    def uses(self) -> tuple[str, ...]:
+        """The constants the expression names (a subset of :attr:`names`)."""
+        return _names_used(self.expression, self.names)
+
+    def __call__(self, t, *values):
+        """``(x1d, x1d', x1d'')`` at times ``t`` (array), with the constants ``values`` (one
+        per :attr:`names`; default the file's).
 
         Where the expression is not defined (``sqrt(t - 1)`` before ``t = 1``, ``log(t)`` at 0)
         the values are NaN or Inf, without numpy's warnings: the simulation reports them
         (:func:`ffntsm_cli.engine.simulate.simulate`).
         """
+        w = values or self.values
         with np.errstate(all="ignore"):
-            return self.value(t), self.first(t), self.second(t)
+            return self.value(t, *w), self.first(t, *w), self.second(t, *w)
+
+
+def _names_used(expression: Expression, names: tuple[str, ...]) -> tuple[str, ...]:
+    import ast
+
+    seen = {n.id for n in ast.walk(ast.parse(expression.source, mode="eval"))
+            if isinstance(n, ast.Name)}
+    return tuple(n for n in names if n in seen)
 
 
 class Disturbance:
@@ -90,27 +125,42 @@ class Disturbance:
     Parameters
     ----------
     source : str
-        Expression in ``t, x1, x2``.
+        Expression in ``t, x1, x2`` (and the names of ``parameters``).
+    parameters : dict of str to float, optional
+        The named constants the expression may use, with the file's values.
+
+    Attributes
+    ----------
+    names, values : tuple
+        As for :class:`Reference`.
     """
 
-    def __init__(self, source: str):
-        self.expression = ex = Expression.parse(source, ("t", "x1", "x2"))
+    def __init__(self, source: str, parameters: dict | None = None):
+        self.names, self.values = _constants(parameters)
+        self.expression = ex = Expression.parse(source, (*DISTURBANCE_VARIABLES, *self.names))
         texts = derivative_texts(ex, "t", (0,))
         self._printed = texts[0] if texts is not None else None
         self._fn = ex.compile() if texts is None else ex.compile_text(texts[0])
 
-    def __call__(self, t, x1, x2):
-        """``d`` evaluated elementwise."""
-        return self._fn(t, x1, x2)
+    def __call__(self, t, x1, x2, *values):
+        """``d`` evaluated elementwise, with the constants ``values`` (one per :attr:`names`;
+        default the file's)."""
+        return self._fn(t, x1, x2, *(values or self.values))
 
     def scalar(self):
-        """``d(t, x1, x2)`` as a plain Python function of floats (the printed expression over
-        numpy's functions; no broadcasting wrapper), or None (see :meth:`kernel_source`)."""
+        """``d(t, x1, x2, w=())`` as a plain Python function of floats (the printed expression
+        over numpy's functions, the constants ``w``, by default the file's; no broadcasting
+        wrapper), or None (see :meth:`kernel_source`)."""
         text = self.kernel_source()
         if text is None:
             return None
-        names = {**printed_namespace(), "float": float}
-        return eval(f"lambda t, x1, x2: float({text})", names)  # checked by kernel_expression
+        args = "".join(f", {c}" for c in self.names)
+        fn = eval(f"lambda t, x1, x2{args}: float({text})",  # checked by kernel_expression
+                  {**printed_namespace(), "float": float})
+        if not self.names:
+            return lambda t, x1, x2, w=(): fn(t, x1, x2)
+        values = self.values
+        return lambda t, x1, x2, w=(): fn(t, x1, x2, *(w or values))
 
     def kernel_source(self) -> str | None:
         """The printed expression of ``d(t, x1, x2)`` for a compiled kernel, or None (see

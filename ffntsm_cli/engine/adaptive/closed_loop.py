@@ -138,6 +138,7 @@ class ClosedLoop:
             raise FfntsmError("integrator 'adaptive' takes one set of parameters for the batch; "
                               "per-trajectory parameters run on rk4 or euler")
         self.p, self.q = parameters.row(0)
+        self.w = parameters.constant_row(0)  # the named constants (none: the file's)
         self.z = ()  # the controller state: none (a stateful controller is refused above)
         self._law, self._terms, self._valid = numpy_functions(controller, plant)
 
@@ -152,6 +153,10 @@ class ClosedLoop:
                                  self.z, self.first_order, False, False, t, y1, y2, r, dr, ddr)
         return u, s, f, b, y1, y2, r, dr
 
+    def _dist(self, t, x1, x2, w):
+        """The disturbance as :mod:`ffntsm_cli.engine.steps` calls it, ``dist(t, x1, x2, w)``."""
+        return self.disturbance(t, x1, x2, *w)
+
     def law(self, t, y):
         """``(u, s)`` at states ``y``."""
         u, s, *_ = self._point(t, y)
@@ -161,10 +166,10 @@ class ClosedLoop:
         """Write ``y'`` into ``out`` (shape ``(m, N)``); ``u`` held, or the law when None."""
         if u is None:
             u, _, f, b, y1, y2, _, _ = self._point(t, y)
-            g1, g2 = derivative(self.disturbance, self.first_order, t, y1, y2, f, b, u)
+            g1, g2 = derivative(self._dist, self.w, self.first_order, t, y1, y2, f, b, u)
         else:
             y1, y2 = y[0], (None if self.first_order else y[1])
-            g1, g2 = accel(self._terms, self.disturbance, self.q, self.first_order, t, y1, y2,
+            g1, g2 = accel(self._terms, self._dist, self.w, self.q, self.first_order, t, y1, y2,
                            u)
         out[0] = g1
         if not self.first_order:
@@ -176,7 +181,7 @@ class ClosedLoop:
         (:mod:`ffntsm_cli.engine.steps`)."""
         u_law, s, f, b, y1, y2, r, dr = self._point(t, y)
         u = np.broadcast_to(u_law, y1.shape) if u is None else u
-        x2, _ = derivative(self.disturbance, self.first_order, t, y1, y2, f, b, u)
+        x2, _ = derivative(self._dist, self.w, self.first_order, t, y1, y2, f, b, u)
         return dict(zip(SIGNALS, (y1, x2, y1 - r, x2 - dr, s, u), strict=True))
 
     # -- the sliding motion on s(e1, e2) = 0 (Filippov; second-order plants only) -------------
@@ -262,7 +267,7 @@ class ClosedLoop:
         out = np.empty_like(y)
         self.sliding_rate(t, y, out)
         f, b = self._terms(self.q, t, y[0], y[1])
-        return (out[1] - f - self.disturbance(t, y[0], y[1])) / b
+        return (out[1] - f - self.disturbance(t, y[0], y[1], *self.w)) / b
 
     def errors(self, t, y):
         """Tracking errors ``(e1, e2)`` (``e2`` is None for a first-order plant)."""
