@@ -187,9 +187,9 @@ uncertainty:
 
 @pytest.mark.parametrize(("vary", "message"), [
     ("plant.mass: relative(0.2)", "unknown field 'plant.mass' (did you mean plant.m?)"),
-    ("parameters.D: uniform(0, 1)", "parameters.* (named constants of the expressions) do not "
-                                    "exist yet"),
-    ("sensor.seed: uniform(0, 9)", "are not drawn per sample yet"),
+    ("parameters.D: uniform(0, 1)", "unknown field 'parameters.D'"),
+    ("sensor.seed: uniform(0, 9)", "sensor.seed needs a sensor: section"),
+    ("sensor.std.x1: uniform(0, 9)", "other than sensor.seed are not drawn per sample yet"),
     ("plant.m: uniform(0.2, 0.1)", "uniform(a, b) needs a < b"),
     ("plant.m: uniform(-2, -1)", "uniform(-2, -1) can never fall in the valid range 0 < m "
                                  "(physics)"),

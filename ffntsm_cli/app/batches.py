@@ -65,14 +65,23 @@ class _Column:
         return np.ascontiguousarray(self._traj.column(name, self._i))
 
 
+def signals_of(experiment):
+    """The experiment's compiled reference and disturbance, with its named constants
+    (``parameters:``), shared by the tasks of one process."""
+    return _signals(experiment.reference, experiment.disturbance,
+                    tuple((experiment.parameters or {}).items()))
+
+
 @lru_cache(maxsize=16)
-def _signals(reference: str, disturbance: str):
-    """Compiled reference and disturbance, shared by the tasks of one process."""
-    return Reference(reference), Disturbance(disturbance)
+def _signals(reference: str, disturbance: str, parameters: tuple = ()):
+    """Compiled reference and disturbance (``parameters``: the named constants as
+    ``(name, value)`` pairs)."""
+    return Reference(reference, dict(parameters)), Disturbance(disturbance, dict(parameters))
 
 
 def batch_rows(experiment, plant, reference, disturbance, controller, x0,
-               model=None, parameters=None, trajectories=None) -> list[dict]:
+               model=None, parameters=None, trajectories=None,
+               sensor_seeds=None) -> list[dict]:
     """Metrics rows of a batch of initial states, from one ``simulate()`` call.
 
     The fixed-step integrators run without a record: the engine accumulates each
@@ -85,7 +94,8 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
     integrators only) gives each trajectory its own rows (a Monte Carlo study's plants).
     ``trajectories`` (fixed-step only) are the trajectories' indices in the whole sweep or
     study, which key their sensor noise (:func:`~ffntsm_cli.engine.simulate.simulate`), so
-    that the noise a trajectory sees does not depend on the batch it runs in.
+    that the noise a trajectory sees does not depend on the batch it runs in;
+    ``sensor_seeds`` (fixed-step only) their noise seeds, when a study draws them.
 
     Returns
     -------
@@ -95,10 +105,10 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
     sim, m = experiment.simulation, experiment.metrics
     memo = _Memo(controller)
 
-    def run(states, tids=None, **kw):
+    def run(states, tids=None, seeds=None, **kw):
         return simulate(plant, controller, reference, disturbance,
                         np.asarray(states, dtype=float), experiment.run_options(**kw), model=model,
-                        parameters=parameters, trajectories=tids)
+                        parameters=parameters, trajectories=tids, sensor_seeds=seeds)
 
     if sim.integrator == "adaptive":
         if parameters is not None:
@@ -109,7 +119,7 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
                     for i in range(len(states))]
 
         return _rows_or_split(recorded, x0, lambda exc: metric_row(memo, error=exc))
-    summary = run(x0, trajectories, record=False, threshold=m.threshold,
+    summary = run(x0, trajectories, sensor_seeds, record=False, threshold=m.threshold,
                   sample_step=m.sample_step, window=m.window)
     return [metric_row(memo, summary.metrics(i, m.mode), summary.error(i))
             for i in range(len(x0))]

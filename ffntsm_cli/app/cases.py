@@ -90,7 +90,9 @@ def build(experiment) -> Built:
     Built
     """
     plant = registry.create(registry.PLANTS, experiment.plant)
-    return Built(plant, Reference(experiment.reference), Disturbance(experiment.disturbance),
+    constants = experiment.parameters or {}
+    return Built(plant, Reference(experiment.reference, constants),
+                 Disturbance(experiment.disturbance, constants),
                  tuple(expand(experiment, plant)))
 
 

@@ -38,14 +38,20 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ffntsm_cli.app.batches import _Memo, _signals, batch_rows, chunk_size_for
+from ffntsm_cli.app.batches import _Memo, batch_rows, chunk_size_for, signals_of
 from ffntsm_cli.app.cases import nominal_model
 from ffntsm_cli.app.metric_rows import metric_row
 from ffntsm_cli.app.robustness_summary import summarise, summary_columns
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.uncertainty import draw_samples
-from ffntsm_cli.config.uncertainty_paths import study_paths, varies_plant
+from ffntsm_cli.config.uncertainty_paths import (
+    SENSOR_SEED,
+    study_paths,
+    varies_constants,
+    varies_plant,
+    varies_seed,
+)
 from ffntsm_cli.engine.parameters import ParameterBlock, pure
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.metrics import METRIC_COLUMNS
@@ -133,7 +139,9 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
         doc.pop(key, None)
     base = registry.create(registry.PLANTS, experiment.plant)
     x0_file = (experiment.initial_state.x1, experiment.initial_state.x2)
-    good, plants, x0, invalid = [], [], [], {}
+    good, plants, x0, invalid, constants, seeds = [], [], [], {}, [], []
+    file_constants = experiment.parameters or {}
+    seed_file = None if experiment.sensor is None else experiment.sensor.seed
     for k in range(spec.samples):
         drawn = {p: draws.values[p][k].item() for p in names}
         cfg, why = _sample_plant(experiment, {p.split(".", 1)[1]: v for p, v in drawn.items()
@@ -150,10 +158,14 @@ def plan_study(experiment, data: dict, chunk_size: int | None = None) -> Study:
         good.append(k)
         plants.append(cfg)
         x0.append(state)
+        constants.append([drawn.get(f"parameters.{c}", v) for c, v in file_constants.items()])
+        seeds.append(int(drawn.get(SENSOR_SEED, seed_file or 0)))
     size = chunk_size_for(experiment, chunk_size)
-    hold = varies_plant(spec)
+    hold, vary_c, vary_s = varies_plant(spec), varies_constants(spec), varies_seed(spec)
     tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + size],
-              "plants": plants[lo:lo + size] if hold else None, "x0": x0[lo:lo + size]}
+              "plants": plants[lo:lo + size] if hold else None, "x0": x0[lo:lo + size],
+              "constants": constants[lo:lo + size] if vary_c else None,
+              "seeds": seeds[lo:lo + size] if vary_s else None}
              for j in range(len(experiment.controllers))
              for lo in range(0, len(good), size)]
     return Study(names, draws.values, draws.redraws, tasks, invalid, spec.samples,
@@ -174,23 +186,38 @@ def run_task(task: dict) -> list[dict]:
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
                                  experiment.controllers[task["controller"]])
-    reference, disturbance = _signals(experiment.reference, experiment.disturbance)
-    x0 = task["x0"]
+    reference, disturbance = signals_of(experiment)
+    x0, samples = task["x0"], task["samples"]
+    seeds, rows_c = task.get("seeds"), task.get("constants")
+    constants = dict(block_constants=disturbance.values,
+                     rows=None if rows_c is None else np.array(rows_c, dtype=np.float64))
     if task["plants"] is None:  # the plant as written: the nominal run's loop
-        return batch_rows(experiment, plant, reference, disturbance, controller, x0,
-                          nominal_model(experiment), trajectories=task["samples"])
+        model = nominal_model(experiment)
+        block = None if rows_c is None else ParameterBlock.of(
+            controller, plant, len(x0), model=model, constants=constants["block_constants"],
+            constant_rows=constants["rows"])
+        return batch_rows(experiment, plant, reference, disturbance, controller, x0, model,
+                          parameters=block, trajectories=samples, sensor_seeds=seeds)
     # the truth varies, the controllers keep the nominal model (model:, else the file's plant)
     model = registry.create(registry.PLANTS, experiment.model or experiment.plant)
     truths = [registry.create(registry.PLANTS, type(experiment.plant).model_validate(cfg))
               for cfg in task["plants"]]
     if pure(plant) is not None:
         rows = np.array([pure(p).params for p in truths], dtype=np.float64)
-        block = ParameterBlock.of(controller, plant, len(x0), plant_rows=rows, model=model)
+        block = ParameterBlock.of(controller, plant, len(x0), plant_rows=rows, model=model,
+                                  constants=constants["block_constants"],
+                                  constant_rows=constants["rows"])
         return batch_rows(experiment, plant, reference, disturbance, controller, x0, model,
-                          parameters=block, trajectories=task["samples"])
-    return [batch_rows(experiment, p, reference, disturbance, controller, [s], model,
-                       trajectories=[k])[0]
-            for p, s, k in zip(truths, x0, task["samples"], strict=True)]
+                          parameters=block, trajectories=samples, sensor_seeds=seeds)
+    out = []
+    for i, (p, s, k) in enumerate(zip(truths, x0, samples, strict=True)):
+        block = None if rows_c is None else ParameterBlock.of(
+            controller, p, 1, model=model, constants=constants["block_constants"],
+            constant_rows=constants["rows"][i:i + 1])
+        out += batch_rows(experiment, p, reference, disturbance, controller, [s], model,
+                          parameters=block, trajectories=[k],
+                          sensor_seeds=None if seeds is None else [seeds[i]])
+    return out
 
 
 def run_study(study: Study, experiment, executor="process", workers: int | None = None,

@@ -42,9 +42,9 @@ from pydantic import BaseModel
 from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the sweep's too)
     MAX_CHUNK,
     TASK_STEPS,
-    _signals,
     batch_rows,
     chunk_size_for,
+    signals_of,
 )
 from ffntsm_cli.app.cases import nominal_model
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
@@ -114,7 +114,7 @@ def run_task(task: dict) -> list[dict]:
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
                                  experiment.controllers[task["controller"]])
-    reference, disturbance = _signals(experiment.reference, experiment.disturbance)
+    reference, disturbance = signals_of(experiment)
     return batch_rows(experiment, plant, reference, disturbance, controller, task["x0"],
                       nominal_model(experiment), trajectories=task["trajectories"])
 

@@ -169,6 +169,23 @@ def _control_problems(experiment) -> list[tuple[tuple, str]]:
     return problems
 
 
+def _sensor_problems(experiment) -> list[tuple[tuple, str]]:
+    """Noise or quantization of ``x2`` for a first-order plant, whose ``x2`` is not a state
+    (the law's ``x2`` is the model's rate ``f``; nothing would act on the value)."""
+    from ffntsm_cli.model import registry
+
+    sensor, plant = experiment.sensor, experiment.plant
+    if sensor is None or plant is None:
+        return []
+    cls = registry.plugins(registry.PLANTS).get(getattr(plant, "type", None))
+    if cls is None or not cls.first_order:
+        return []
+    return [(("sensor", field, "x2"), f"must be 0 for the first-order plant {plant.type}: its "
+                                      f"x2 is not a measured state (got "
+                                      f"{getattr(sensor, field).x2:g})")
+            for field in ("std", "quantization") if getattr(sensor, field).x2 != 0]
+
+
 def _uncertainty_problems(experiment) -> list[tuple[tuple, str]]:
     from ffntsm_cli.config.uncertainty_paths import uncertainty_problems
 
@@ -199,7 +216,9 @@ CROSS_CHECKS = (
     (("model", "plant", "simulation", "cases", "paper", "evidence"), _model_problems),
     (("controllers", "simulation"), _stateful_problems),
     (("control", "actuator", "sensor", "simulation", "evidence"), _control_problems),
-    (("uncertainty", "plant", "initial_state", "simulation", "cases"), _uncertainty_problems),
+    (("sensor", "plant"), _sensor_problems),
+    (("uncertainty", "plant", "initial_state", "simulation", "cases", "parameters", "sensor"),
+     _uncertainty_problems),
 )
 
 

@@ -15,6 +15,7 @@ from pydantic import Field, field_validator, model_serializer, model_validator
 
 from ffntsm_cli.config.checks import cross_field_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.parameters import validated
 from ffntsm_cli.config.sensor import SensorConfig
 from ffntsm_cli.config.sweep_grammar import spec_problems
 from ffntsm_cli.config.uncertainty import UncertaintyConfig
@@ -225,10 +226,12 @@ class OutputConfig(Strict):
 
 
 def _expression(check_fn):
-    """A field validator running ``check_fn(text)`` (an ExpressionError becomes its message)."""
-    def check(v):
+    """A field validator running ``check_fn(text, names)`` with the names of the experiment's
+    ``parameters:`` validated before it (an ExpressionError becomes its message)."""
+    def check(v, info):
+        names = tuple(info.data.get("parameters") or {})
         try:
-            check_fn(v)
+            check_fn(v, names)
         except ExpressionError as exc:
             raise ValueError(str(exc)) from None
         return v.strip()
@@ -353,6 +356,8 @@ def experiment_model():
         the controllers' nominal model, whose ``f`` and ``b`` the laws use while ``plant`` is
         the truth that is integrated; absent, the laws use the plant as written (as do the
         runs of ``cases``, each on its case's plant, unless ``model`` is given).
+        ``parameters`` (optional) names constants that ``reference`` and ``disturbance`` may
+        use (:mod:`ffntsm_cli.config.parameters`).
         ``uncertainty`` (optional) adds a Monte Carlo study to ``ffntsm run``
         (:mod:`ffntsm_cli.config.uncertainty`, :mod:`ffntsm_cli.app.robustness`).
         """
@@ -362,6 +367,7 @@ def experiment_model():
         description: str = ""
         plant: plant_union
         model: plant_union | None = None
+        parameters: dict[str, Any] | None = None
         reference: str = "0"
         disturbance: str = "0"
         initial_state: InitialState
@@ -380,11 +386,16 @@ def experiment_model():
 
         # a reference must also have x1d' and x1d'' (eq. (16))
         _ref = field_validator("reference")(_expression(
-            lambda v: reference_texts(v.strip()) if isinstance(v, str) else check_expression(
-                v, ("t",))))
+            lambda v, w: reference_texts(v.strip(), w) if isinstance(v, str)
+            else check_expression(v, ("t", *w))))
         _dist = field_validator("disturbance")(_expression(
-            lambda v: check_disturbance(v.strip()) if isinstance(v, str) else check_expression(
-                v, ("t", "x1", "x2"))))
+            lambda v, w: check_disturbance(v.strip(), w) if isinstance(v, str)
+            else check_expression(v, ("t", "x1", "x2", *w))))
+
+        @field_validator("parameters", mode="before")
+        @classmethod
+        def _parameters(cls, v, info):
+            return validated(v, info.data.get("plant"))
 
         @field_validator("controllers")
         @classmethod
@@ -412,6 +423,8 @@ def experiment_model():
                 data.pop("evidence", None)
             if self.model is None:  # or without a nominal model
                 data.pop("model", None)
+            if self.parameters is None:  # or without named constants
+                data.pop("parameters", None)
             for name in ("control", "actuator", "sensor"):  # or without the realistic loop
                 if getattr(self, name) is None:
                     data.pop(name, None)

@@ -74,6 +74,15 @@ class SensorConfig(Strict):
         if "x2" not in self.measured and self.estimator is None:
             raise ValueError("measured: the controller needs x2: add sensor.estimator: "
                              "levant or measure x2")
+        if "x2" not in self.measured:
+            from ffntsm_cli.config.field_errors import FieldErrors
+
+            given = [(f, getattr(self, f).x2) for f in ("std", "quantization")
+                     if getattr(self, f).x2 != 0]
+            if given:
+                raise FieldErrors([((f, "x2"), f"must be 0: x2 is estimated (sensor.measured: "
+                                               f"{list(self.measured)}), not measured (got "
+                                               f"{v:g})") for f, v in given])
         if "x2" in self.measured and self.estimator is not None:
             raise ValueError("estimator: estimates x2, which sensor.measured lists: drop x2 "
                              "from measured or the estimator")
