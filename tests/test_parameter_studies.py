@@ -205,3 +205,36 @@ def test_sensor_fields_for_an_unmeasured_x2_are_refused(tmp_path, sensor, plant,
     fixed = text.replace(", 0.01]", ", 0]")
     ok = runner.invoke(app, ["validate", str(write(tmp_path, fixed, "ok.yaml"))])
     assert ok.exit_code == 0, ok.output
+
+
+def test_the_documented_example_runs(tmp_path):
+    """docs/robustness.md's example of a study of a constant and the sensor seed is a complete
+    experiment: it runs, each sample with its own D and seed."""
+    import re
+
+    from .conftest import ROOT
+
+    doc = (ROOT / "docs" / "robustness.md").read_text()
+    section = doc[doc.index("## Named constants and their studies"):]
+    block = re.search(r"^```yaml\n(.*?)^```", section, re.S | re.M).group(1)
+    run_experiment(write(tmp_path, block), out=tmp_path / "run", executor="local")
+    rows = read_csv(tmp_path / "run" / "robustness.csv")
+    assert len(rows) == 8 and all(r["status"] == "ok" for r in rows)
+    assert len({r["parameters.D"] for r in rows}) == len({r["sensor.seed"] for r in rows}) == 8
+
+
+def test_a_sweep_over_a_constant_runs_each_value(tmp_path):
+    """``ffntsm sweep --over parameters.D=[...]``: each point is the run with ``--set
+    parameters.D`` (points that differ only in a constant are separate runs, not one)."""
+    cfg = write(tmp_path, BASE)
+    res = runner.invoke(app, ["sweep", str(cfg), "--over", "parameters.D=[0.5, 2]", "--out",
+                              str(tmp_path / "sw"), "--executor", "local"])
+    assert res.exit_code == 0, res.output
+    rows = read_csv(tmp_path / "sw" / "sweep.csv")
+    assert [r["parameters.D"] for r in rows] == ["0.5", "2"]
+    for r in rows:
+        (want,) = run_experiment(cfg, overrides=[f"parameters.D={r['parameters.D']}"],
+                                 write=False).rows
+        for c in NUMBERS:
+            assert _close(r[c], want[c], 1e-9), (c, r[c], want[c])
+    assert not _close(rows[0]["tv"], rows[1]["tv"], 1e-6)

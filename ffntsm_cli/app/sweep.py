@@ -62,8 +62,8 @@ from ffntsm_cli.report.tables import write_csv
 def _run_key(experiment, j: int, x0) -> str:
     """What the rows of controller ``j`` depend on (identical keys give identical rows)."""
     parts = experiment.model_dump(mode="json", by_alias=True, include={
-        "plant", "model", "reference", "disturbance", "simulation", "control", "actuator",
-        "sensor", "metrics"})
+        "plant", "model", "parameters", "reference", "disturbance", "simulation", "control",
+        "actuator", "sensor", "metrics"})
     parts["controller"] = experiment.controllers[j].model_dump(mode="json", by_alias=True)
     return json.dumps([parts, x0], sort_keys=True)
 
