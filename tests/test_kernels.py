@@ -333,7 +333,8 @@ def test_streaming_batch_does_not_allocate_histories():
 
 def test_generated_module_binds_the_plugins_as_globals():
     body, needed = kernels.specialized_source()
-    assert "def drive(P, Q, M, index, Z, x0," in body
+    assert "def drive(P, Q, M, E, index, Z, x0," in body
+    assert "dist(t, y1, v, w)" in body  # the named constants' row, read by the disturbance
     assert "law(p, t, y1, vl," in body and "point_at(p, q, qm, z, t" in body
     assert "mterms(qm, t, y1, y2)" in body  # the nominal model's call, pruned without one
     assert all(mod.startswith("ffntsm_cli.") for mod, _ in needed)
