@@ -86,9 +86,8 @@ def test_reference_constant_per_trajectory_equals_literal_runs(engine):
 
 
 def test_without_rows_the_file_values_are_used():
-    """No block: every trajectory runs with the file's values, bit for bit the literal run on
-    the numpy loop when the printed texts agree (here ``D*x1`` with ``D = 2`` against
-    ``2*x1``, both a single product)."""
+    """No block: every trajectory runs with the file's values: ``D*sin(x1)`` with ``D = 2``
+    gives the run of ``2.0*sin(x1)`` (one product either way) to 1e-12 on the numpy loop."""
     opts = SimulationOptions(engine="numpy", **OPTS)
     ctrl = controller("proposed")
     a = simulate(PEND, ctrl, SIN_REF, Disturbance("D*sin(x1)", {"D": 2.0}), X0[0], opts)

@@ -250,7 +250,8 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
     ``sizes``, the lengths of the law's and the plant's parameter vectors and of the
     controller state, are part of the module (:func:`ffntsm_cli.engine.drive.drive`), as is
     ``model`` (``(mterms, nm)``: the nominal model's terms and the length of its vector, or
-    None when the law sees the plant itself; :func:`module_source`). A cache
+    None when the law sees the plant itself; :func:`module_source`), as are the names of the
+    named constants ``constants`` (their values are data: one row per trajectory). A cache
     entry that fails to load (a truncated ``.nbc``, a garbage ``.nbi``) is removed and the
     kernel compiled again into fresh files; when the cache cannot be written (a full disk) the
     kernel is compiled in memory for this process (:func:`_build`). Either way the engine is

@@ -264,7 +264,8 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     applied = rec[:, 6 + nz, :].T if na else None
     measured = {f"{x}_measured": rec[:, 7 + nz + c, :].T if nm else None
                 for c, x in enumerate(("x1", "x2"))}
-    return Trajectory(label=controller.label, t=t_rec, x1d=ref[0][0][::every][:n_rec].copy(),
+    x1d = _grids(reference, n, dt, scheme, groups[0][1])[0][0]  # the first group's (cached)
+    return Trajectory(label=controller.label, t=t_rec, x1d=x1d[::every][:n_rec].copy(),
                       dt=dt * every, info=info, state=state, u_applied=applied, **measured,
                       **names)
 
