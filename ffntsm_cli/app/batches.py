@@ -73,14 +73,23 @@ class _Column:
         return np.ascontiguousarray(self._traj.column(name, self._i))
 
 
+def signals_of(experiment):
+    """The experiment's compiled reference and disturbance, with its named constants
+    (``parameters:``), shared by the tasks of one process."""
+    return _signals(experiment.reference, experiment.disturbance,
+                    tuple((experiment.parameters or {}).items()))
+
+
 @lru_cache(maxsize=16)
-def _signals(reference: str, disturbance: str):
-    """Compiled reference and disturbance, shared by the tasks of one process."""
-    return Reference(reference), Disturbance(disturbance)
+def _signals(reference: str, disturbance: str, parameters: tuple = ()):
+    """Compiled reference and disturbance (``parameters``: the named constants as
+    ``(name, value)`` pairs)."""
+    return Reference(reference, dict(parameters)), Disturbance(disturbance, dict(parameters))
 
 
 def batch_rows(experiment, plant, reference, disturbance, controller, x0,
-               model=None, parameters=None, trajectories=None) -> list[dict]:
+               model=None, parameters=None, trajectories=None,
+               sensor_seeds=None) -> list[dict]:
     """Metrics rows of a batch of initial states, from one ``simulate()`` call.
 
     The fixed-step integrators run without a record: the engine accumulates each
@@ -93,7 +102,8 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
     integrators only) gives each trajectory its own rows (a Monte Carlo study's plants).
     ``trajectories`` (fixed-step only) are the trajectories' indices in the whole sweep or
     study, which key their sensor noise (:func:`~ffntsm_cli.engine.simulate.simulate`), so
-    that the noise a trajectory sees does not depend on the batch it runs in.
+    that the noise a trajectory sees does not depend on the batch it runs in;
+    ``sensor_seeds`` (fixed-step only) their noise seeds, when a study draws them.
 
     Returns
     -------
@@ -103,10 +113,10 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
     sim, m = experiment.simulation, experiment.metrics
     memo = _Memo(controller)
 
-    def run(states, tids=None, block=parameters, **kw):
+    def run(states, tids=None, seeds=None, block=parameters, **kw):
         return simulate(plant, controller, reference, disturbance,
                         np.asarray(states, dtype=float), experiment.run_options(**kw), model=model,
-                        parameters=block, trajectories=tids)
+                        parameters=block, trajectories=tids, sensor_seeds=seeds)
 
     if sim.integrator == "adaptive":
         if parameters is not None:
@@ -118,14 +128,16 @@ def batch_rows(experiment, plant, reference, disturbance, controller, x0,
 
         return _rows_or_split(recorded, x0, lambda exc: metric_row(memo, error=exc))
     if m.chatter:  # the energy share needs the input's record
-        return _recorded_rows(experiment, memo, run, x0, parameters, trajectories)
-    summary = run(x0, trajectories, record=False, threshold=m.threshold,
+        return _recorded_rows(experiment, memo, run, x0, parameters, trajectories,
+                              sensor_seeds)
+    summary = run(x0, trajectories, sensor_seeds, record=False, threshold=m.threshold,
                   sample_step=m.sample_step, window=m.window)
     return [metric_row(memo, summary.metrics(i, m.mode), summary.error(i))
             for i in range(len(x0))]
 
 
-def _recorded_rows(experiment, memo, run, x0, parameters, trajectories) -> list[dict]:
+def _recorded_rows(experiment, memo, run, x0, parameters, trajectories,
+                   sensor_seeds=None) -> list[dict]:
     """Rows of a batch run with a record, in chunks of at most :data:`RECORD_BYTES` of it:
     every metric from the record, as for metrics.csv, the chattering columns included."""
     sim = experiment.simulation
@@ -136,7 +148,8 @@ def _recorded_rows(experiment, memo, run, x0, parameters, trajectories) -> list[
 
     def recorded(idx):
         block = None if parameters is None else parameters.take(idx)
-        traj = run(np.asarray(x0, dtype=float)[idx], tids[idx], block=block)
+        seeds = None if sensor_seeds is None else np.asarray(sensor_seeds)[idx]
+        traj = run(np.asarray(x0, dtype=float)[idx], tids[idx], seeds, block=block)
         return [metric_rows(experiment, [memo], {memo.label: _Column(traj, i)}, {})[0]
                 for i in range(len(idx))]
 

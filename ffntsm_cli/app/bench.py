@@ -142,8 +142,8 @@ def compiled_loop(module):
         for k in range(n):
             t = k * dt
             u, s, f, b, v, _ = point(p, q, (), (), t, y1, y2, r[k], dr[k], ddr[k])
-            g1, g2 = derivative(t, y1, y2, f, b, u)
-            y1, y2 = advance(q, RK4, t, dt, y1, y2, g1, g2, u)
+            g1, g2 = derivative((), t, y1, y2, f, b, u)
+            y1, y2 = advance((), q, RK4, t, dt, y1, y2, g1, g2, u)
         return y1, y2
 
     return loop
@@ -167,8 +167,8 @@ def compiled_batch_loop(module):
             for k in range(n):
                 t = k * dt
                 u, s, f, b, v, _ = point(p, q, (), (), t, y1, y2, r[k], dr[k], ddr[k])
-                g1, g2 = derivative(t, y1, y2, f, b, u)
-                y1, y2 = advance(q, RK4, t, dt, y1, y2, g1, g2, u)
+                g1, g2 = derivative((), t, y1, y2, f, b, u)
+                y1, y2 = advance((), q, RK4, t, dt, y1, y2, g1, g2, u)
             out[i, 0] = y1
             out[i, 1] = y2
 

@@ -25,10 +25,9 @@ def user_closed_loop(plant, ctrl, reference, disturbance):
 
     def rhs(t, x1, x2):
         u, f, b = law_at(t, x1, x2)
-        return derivative(d, False, t, x1, x2, f, b, u)
+        return derivative(d, (), False, t, x1, x2, f, b, u)
 
     return law_at, rhs
-
 
 
 def python_loop(plant, ctrl, disturbance):
@@ -44,8 +43,8 @@ def python_loop(plant, ctrl, disturbance):
             t = k * dt
             u, s, f, b, v, _ = point(law, terms, terms, p, q, (), (), False, False, False, t,
                                      y1, y2, r[k], dr[k], ddr[k])
-            g1, g2 = derivative(dist, False, t, y1, y2, f, b, u)
-            y1, y2 = advance(terms, dist, q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
+            g1, g2 = derivative(dist, (), False, t, y1, y2, f, b, u)
+            y1, y2 = advance(terms, dist, (), q, False, steps.RK4, t, dt, y1, y2, g1, g2, u)
         return y1, y2
 
     return loop

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from ffntsm_cli.app.batches import _signals
+from ffntsm_cli.app.batches import signals_of
 from ffntsm_cli.app.cases import nominal_model
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.loader import Source
@@ -92,38 +92,47 @@ def coarse_e1(task: dict, rows: list[dict]) -> np.ndarray:
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
                                  experiment.controllers[task["controller"]])
-    reference, disturbance = _signals(experiment.reference, experiment.disturbance)
+    reference, disturbance = signals_of(experiment)
     # a record every ``stride`` steps (the metrics' sample_step and window do not apply)
     options = dataclasses.replace(experiment.run_options(), record=True, record_every=stride,
                                   sample_step=None, window=None)
     x0, ids = np.asarray(task["x0"], dtype=float), task["samples"]
+    seeds, rows_c = task.get("seeds"), task.get("constants")
+    rows_c = None if rows_c is None else np.array(rows_c, dtype=np.float64)
     truths, model = None, nominal_model(experiment)
     if task["plants"] is not None:  # as run_task: the truth varies, the model is nominal
         model = registry.create(registry.PLANTS, experiment.model or experiment.plant)
         truths = [registry.create(registry.PLANTS, type(experiment.plant).model_validate(c))
                   for c in task["plants"]]
 
-    def run(idx, truth, block=None):
+    def block_of(idx, truth, plant_rows=None):  # run_task's block for the samples ``idx``
+        if plant_rows is None and rows_c is None:
+            return None
+        return ParameterBlock.of(controller, truth, len(idx), plant_rows=plant_rows,
+                                 model=model, constants=disturbance.values,
+                                 constant_rows=None if rows_c is None else rows_c[idx])
+
+    def run(idx, truth, block):
         traj = simulate(truth, controller, reference, disturbance, x0[idx], options,
-                        model=model, parameters=block, trajectories=[ids[i] for i in idx])
+                        model=model, parameters=block, trajectories=[ids[i] for i in idx],
+                        sensor_seeds=None if seeds is None else [seeds[i] for i in idx])
         out[idx] = np.asarray(traj.e1).reshape(len(traj.t), -1).T
 
     def alone(idx):  # one by one, a failure (not expected: the row is ok) a NaN row
         for i in idx:
+            truth = plant if truths is None else truths[i]
             try:
-                run([i], plant if truths is None else truths[i])
+                run([i], truth, block_of([i], truth))
             except SimulationError:
                 out[i] = np.nan
 
     if truths is not None and pure(plant) is None:
         alone(ok)
         return out
-    block = None
-    if truths is not None:
-        params = np.array([pure(truths[i]).params for i in ok], dtype=np.float64)
-        block = ParameterBlock.of(controller, plant, len(ok), plant_rows=params, model=model)
+    params = (None if truths is None
+              else np.array([pure(truths[i]).params for i in ok], dtype=np.float64))
     try:
-        run(ok, plant, block)
+        run(ok, plant, block_of(ok, plant, params))
     except SimulationError:
         alone(ok)
     return out

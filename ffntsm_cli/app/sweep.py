@@ -42,9 +42,9 @@ from pydantic import BaseModel
 from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the sweep's too)
     MAX_CHUNK,
     TASK_STEPS,
-    _signals,
     batch_rows,
     chunk_size_for,
+    signals_of,
 )
 from ffntsm_cli.app.cases import nominal_model
 from ffntsm_cli.app.metric_rows import metric_columns
@@ -62,8 +62,8 @@ from ffntsm_cli.report.tables import write_csv
 def _run_key(experiment, j: int, x0) -> str:
     """What the rows of controller ``j`` depend on (identical keys give identical rows)."""
     parts = experiment.model_dump(mode="json", by_alias=True, include={
-        "plant", "model", "reference", "disturbance", "simulation", "control", "actuator",
-        "sensor", "metrics"})
+        "plant", "model", "parameters", "reference", "disturbance", "simulation", "control",
+        "actuator", "sensor", "metrics"})
     parts["controller"] = experiment.controllers[j].model_dump(mode="json", by_alias=True)
     return json.dumps([parts, x0], sort_keys=True)
 
@@ -114,7 +114,7 @@ def run_task(task: dict) -> list[dict]:
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
                                  experiment.controllers[task["controller"]])
-    reference, disturbance = _signals(experiment.reference, experiment.disturbance)
+    reference, disturbance = signals_of(experiment)
     return batch_rows(experiment, plant, reference, disturbance, controller, task["x0"],
                       nominal_model(experiment), trajectories=task["trajectories"])
 

@@ -50,17 +50,13 @@ from ffntsm_cli.engine import drive as drive_module
 from ffntsm_cli.engine import loop as loop_module
 from ffntsm_cli.engine import realistic as realistic_module
 from ffntsm_cli.engine import steps as steps_module
-from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS, STATUS
-from ffntsm_cli.engine.steps import OK
-from ffntsm_cli.engine.workers import THREADS_ENV, run_chunks, threads  # noqa: F401 - API
+from ffntsm_cli.engine.kernel_run import INLINE_STEPS, execute  # noqa: F401 - this module's API
+from ffntsm_cli.engine.loop import OUT_FIELDS
+from ffntsm_cli.engine.workers import THREADS_ENV, threads  # noqa: F401 - this module's API
 from ffntsm_cli.model import actuator, cache, differentiator, elementary, jit, noise
 from ffntsm_cli.model.cache import CACHE_ENV, cache_dir  # noqa: F401 - part of this module's API
 
 __all__ = ["OUT_FIELDS", "execute", "load", "module_source", "specialized_source", "threads"]
-
-#: A single trajectory of at most this many steps runs in the calling thread.
-INLINE_STEPS = 400_000
-
 
 #: The functions that take the plugin's callables (``law, terms, valid, dist``) or the
 #: engine's (``point_at, check, tick``) as arguments, and those the engine's callables are;
@@ -110,14 +106,15 @@ valid = njit(error_model="numpy")(_valid)
 first_order = {first_order}
 NP, NQ, NZ = {sizes}
 NM = {nm}
+NE = {ne}
 stateful = NZ > 0
 mismatch = {mismatch}
 realistic = {realistic}
 
 
 @njit(error_model="numpy")
-def dist(t, x1, x2):
-    return float({dist})
+def dist(t, x1, x2, _w):
+{unpack}    return float({dist})
 '''
 
 
@@ -200,12 +197,20 @@ qualified, source_hash = _qualified, _source_hash
 
 @functools.lru_cache(maxsize=256)
 def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
-                  model=None, realistic: bool = False) -> tuple[str, str] | None:
+                  model=None, realistic: bool = False,
+                  constants: tuple[str, ...] = ()) -> tuple[str, str] | None:
     """The generated module's ``(name, source)`` for one combination, or None when a function
     is not importable by its qualified name (a lambda, a local function). ``sizes``: the
     lengths of ``p``, ``q`` and ``z`` (:func:`ffntsm_cli.engine.drive.drive`); ``model``:
     ``(mterms, nm)``, the nominal model's terms and the length of its vector when the law
-    sees a model other than the plant (``mismatch``), else None; ``realistic``: as named."""
+    sees a model other than the plant (``mismatch``), else None; ``realistic``: as named;
+    ``constants``: the names of the experiment's named constants that ``dist`` may use, bound
+    in ``dist`` to the values of its argument ``_w`` (one row of the block's
+    :attr:`~ffntsm_cli.engine.parameters.ParameterBlock.expression`)."""
+    import keyword
+
+    if any(not c.isidentifier() or keyword.iskeyword(c) or c.startswith("_") for c in constants):
+        raise ValueError(f"constants: identifiers not starting with '_' expected, got {constants}")
     names = [_qualified(f) for f in (law, terms, valid)]
     if model is not None:
         names.append(_qualified(model[0]))
@@ -224,7 +229,8 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
                          valid_name=vn, first_order=bool(first_order), imports=imports,
                          sizes=tuple(int(v) for v in sizes), model_import=model_import,
                          model_terms=model_terms, nm=nm, mismatch=model is not None,
-                         realistic=bool(realistic))
+                         realistic=bool(realistic), ne=len(constants),
+                         unpack="".join(f"    {c} = _w[{j}]\n" for j, c in enumerate(constants)))
     src += "\n\n" + body
     key = _source_hash(source_modules(law, terms, valid, *(() if model is None else model[:1])))
     key = hashlib.sha256((key + src).encode()).hexdigest()[:20]
@@ -242,13 +248,14 @@ def source_modules(law, terms, valid, *more) -> tuple[str, ...]:
 
 
 def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
-         model=None, realistic: bool = False):
+         model=None, realistic: bool = False, constants: tuple[str, ...] = ()):
     """The compiled kernel module of a combination (built, or loaded from the cache).
 
     ``sizes``, the lengths of the law's and the plant's parameter vectors and of the
     controller state, are part of the module (:func:`ffntsm_cli.engine.drive.drive`), as is
     ``model`` (``(mterms, nm)``: the nominal model's terms and the length of its vector, or
-    None when the law sees the plant itself; :func:`module_source`). A cache
+    None when the law sees the plant itself; :func:`module_source`), as are the names of the
+    named constants ``constants`` (their values are data: one row per trajectory). A cache
     entry that fails to load (a truncated ``.nbc``, a garbage ``.nbi``) is removed and the
     kernel compiled again into fresh files; when the cache cannot be written (a full disk) the
     kernel is compiled in memory for this process (:func:`_build`). Either way the engine is
@@ -272,11 +279,13 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
     jit.register_all()
     sizes = tuple(int(v) for v in sizes)
     model = None if model is None else (model[0], int(model[1]))
-    named = module_source(law, terms, valid, first_order, dist, sizes, model, realistic)
+    constants = tuple(constants)
+    named = module_source(law, terms, valid, first_order, dist, sizes, model, realistic,
+                          constants)
     if named is None:
         return None, "the law or plant terms are not module-level functions"
     name, src = named
-    sizes = (*sizes, 0 if model is None else model[1])
+    sizes = (*sizes, 0 if model is None else model[1], len(constants))
     return load_source(name, src, functools.partial(_warm, sizes=sizes), (name, sizes))
 
 
@@ -396,93 +405,9 @@ def _import(base: Path, name: str, src: str):
 def _warm(module, sizes) -> None:
     """Compile (or load from the cache) the kernel's only signature, on an empty range."""
     z = np.zeros(2)
-    (np_, nq, nz, nm) = sizes
+    (np_, nq, nz, nm, ne) = sizes
     execute(module, np.zeros((1, np_)), np.zeros((1, nq)), np.zeros(1, np.int64),
             np.zeros((1, nz)), np.zeros((1, 2)), (z, z, z), (z, z, z), 1.0, 0, 1, 1, True,
             np.zeros((1, 6 + nz, 1)), 0.0, (0, 0, 1), n_threads=1, i_range=(0, 0),
-            model_rows=np.zeros((1, nm)), control=(1, 0, np.zeros(4)), sensor=None)
-
-
-def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, record, rec, threshold,
-            selection, *, n_threads=None, progress=None, i_range=None, model_rows=None,
-            control=None, sensor=None):
-    """Run a kernel over the batch ``x0`` on a thread pool; returns ``out`` (:data:`OUT_FIELDS`).
-
-    Parameters
-    ----------
-    module : module
-        From :func:`load`.
-    P, Q, index : ndarray, shape (G, len(p)), (G, len(q)), (N,)
-        The parameter block: rows of the law's and the plant's parameters, and each
-        trajectory's row (:class:`~ffntsm_cli.engine.parameters.ParameterBlock`).
-    Z : ndarray, shape (N, len(z))
-        The controller state.
-    x0 : ndarray, shape (N, 2)
-        Initial states.
-    ref, ref_half : tuple of 3 ndarray
-        ``(x1d, x1d', x1d'')`` at ``k dt`` (``n + 1`` values) and at ``(k + 1/2) dt`` (used by
-        the continuous scheme only).
-    dt, n, scheme, every : float, int, int, int
-        Step, steps, :mod:`ffntsm_cli.engine.steps` scheme, recording decimation.
-    record : bool
-        Fill ``rec`` (shape ``(N, 6 + len(z), n_rec)``: each trajectory's samples together, so that
-        threads never write to the same cache line), or keep the running summary.
-    rec : ndarray
-        The record (a dummy ``(1, 6, 1)`` array in summary mode).
-    threshold : float
-        Band of the convergence times (summary mode).
-    selection : (int, int, int)
-        ``(j_lo, j_hi, stride)``: the recorded samples that count for TV and effort.
-    n_threads : int, optional
-        Worker threads (default :func:`threads`).
-    progress : callable, optional
-        ``progress(fraction)``, called from the calling thread.
-    model_rows : ndarray, shape (G, nm), optional
-        The nominal model's rows of the block (its ``model``), for a kernel loaded with a
-        ``model``; default none (``(G, 0)``).
-    control : (int, int, ndarray), optional
-        ``(period, delay, act)`` of :mod:`ffntsm_cli.engine.realistic` (default: ideal).
-    sensor : (ndarray, int, ndarray), optional
-        ``(sen, seed, tid)``: the sensor vector, the noise seed and each trajectory's index in
-        the run (:func:`ffntsm_cli.engine.realistic.measure`; default: no sensor, ``0..N-1``).
-
-    Returns
-    -------
-    ndarray, shape (N, len(OUT_FIELDS))
-    """
-    def arr(v, dtype):  # read-only inputs: one signature whatever the caller's flags
-        v = np.ascontiguousarray(v, dtype=dtype).view()
-        v.setflags(write=False)
-        return v
-
-    x0 = arr(x0, dtype=np.float64)
-    total = x0.shape[0]
-    lo, hi = (0, total) if i_range is None else i_range
-    out = np.full((max(total, 1), NOUT), np.nan)
-    out[:, STATUS] = OK
-    r, dr, ddr = (arr(v, dtype=np.float64) for v in ref)
-    rh, drh, ddrh = (arr(v, dtype=np.float64) for v in ref_half)
-    j_lo, j_hi, stride = (int(v) for v in selection)
-    abort = np.zeros(1, np.int64)
-    workers = max(1, min(n_threads or threads(), hi - lo))
-    n_chunks = 1 if hi - lo <= 1 else min(hi - lo, 4 * workers)
-    edges = np.linspace(lo, hi, n_chunks + 1).round().astype(int)
-    done = np.zeros(n_chunks, np.int64)
-    M = np.zeros((np.shape(P)[0], 0)) if model_rows is None else model_rows
-    args = (arr(P, np.float64), arr(Q, np.float64), arr(M, np.float64), arr(index, np.int64),
-            arr(Z, np.float64), x0)
-    tail = (r, dr, ddr, rh, drh, ddrh, float(dt), int(n), int(scheme), int(every), bool(record),
-            rec, float(threshold), j_lo, j_hi, stride, out)
-    period, delay, act = (1, 0, actuator.actuator_vector()) if control is None else control
-    sen, seed, tid = ((realistic_module.SENSOR_OFF, 0, np.arange(max(total, 1)))
-                      if sensor is None else sensor)
-    sense = (arr(sen, np.float64), int(seed), arr(tid, np.int64))
-
-    def chunk(c):
-        module.drive(*args, int(edges[c]), int(edges[c + 1]), *tail, abort, done[c:c + 1],
-                     arr(act, np.float64), int(period), int(delay), *sense)
-
-    steps_total = max(1, (hi - lo) * (n + 1))
-    inline = hi - lo == 0 or (n_chunks == 1 and steps_total <= INLINE_STEPS)
-    run_chunks(chunk, n_chunks, workers, inline, progress, done, steps_total, abort)
-    return out[:total] if total else out
+            model_rows=np.zeros((1, nm)), expression_rows=np.zeros((1, ne)),
+            control=(1, 0, np.zeros(4)), sensor=None)
