@@ -19,6 +19,7 @@ from ffntsm_cli.app.cases import Built, build
 from ffntsm_cli.app.metric_rows import metric_row, metric_rows
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.config import load_experiment, resolved_yaml
+from ffntsm_cli.config.joint_models import is_joint_experiment
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
@@ -206,6 +207,8 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
         The config has a ``sweep:`` section (:func:`ffntsm_cli.app.sweep.run_sweep` runs those).
     """
     experiment, data = load_experiment(config, list(overrides))
+    if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
+        return _run_joint(experiment, config, overrides, out, force, progress, write)
     if experiment.sweep is not None:
         raise FfntsmError(f"{config}: this experiment has a sweep: section; run it with "
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
@@ -237,6 +240,27 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
                            status={r["label"]: r["status"] for r in rows},
                            extra=extra, experiment=experiment)
     return RunResult(experiment, run_dir, rows, trajs, failures, built, study)
+
+
+def _run_joint(experiment, config, overrides, out, force, progress, write) -> RunResult:
+    """:func:`run_experiment` of an n-joint experiment (:mod:`ffntsm_cli.app.joint_runner`)."""
+    from ffntsm_cli.app.joint_runner import execute_joint, joint_engines, write_joint_outputs
+
+    run_dir = run_dir_for(experiment, out) if write else None
+    if write:
+        check_run_dir(run_dir, force)
+    start = time.perf_counter()
+    built, trajs, failures, timings, rows = execute_joint(experiment, progress)
+    if write:
+        with staged_dir(run_dir, force) as tmp:
+            write_joint_outputs(tmp, experiment, built, trajs, rows)
+            timings["total"] = round(time.perf_counter() - start, 3)
+            write_manifest(tmp / "manifest.json", config=str(config),
+                           overrides=list(overrides), timings=timings,
+                           status={r["label"]: r["status"] for r in rows},
+                           extra={"engines": joint_engines(trajs, failures)},
+                           experiment=experiment)
+    return RunResult(experiment, run_dir, rows, trajs, failures, None, None)
 
 
 def execute(experiment, progress=None):

@@ -15,6 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from ffntsm_cli.config.checks import cross_field_problems, label_problems, validated_parts
+from ffntsm_cli.config.joint_models import is_joint_document, joint_experiment_model
 from ffntsm_cli.config.models import FieldErrors, experiment_model
 from ffntsm_cli.config.safe_read import read_config
 from ffntsm_cli.model.errors import ConfigError
@@ -348,12 +349,14 @@ def validate_data(data: Any, source: Source):
     if not isinstance(data, dict):
         raise ConfigError(f"{source.name}:1:1 the experiment file must be a mapping of "
                           f"fields (name, plant, controllers, ...), got {type(data).__name__}")
-    model = experiment_model()
+    joint = is_joint_document(data)  # a plant of n > 1 joints: docs/multi_joint.md
+    model = joint_experiment_model() if joint else experiment_model()
     try:
         return model.model_validate(data)
     except ValidationError as exc:
         lines = _describe(exc.errors(include_url=False), data, source)
-        lines += [x for x in _cross_field_lines(model, data, source) if x not in lines]
+        if not joint:
+            lines += [x for x in _cross_field_lines(model, data, source) if x not in lines]
         if len(lines) > 1:
             lines.append(f"({len(lines)} errors in {source.name})")
         raise ConfigError(lines) from None

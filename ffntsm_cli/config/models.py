@@ -323,7 +323,10 @@ class EvidenceConfig(Strict):
 
 
 def _union(group: str):
-    members = tuple(registry.config_model(group, n) for n in registry.plugins(group))
+    # a one-joint file names plants of one joint only: those of n > 1 joints have their own
+    # schema (ffntsm_cli.config.joint_models), chosen by the loader from plant.type
+    members = tuple(registry.config_model(group, n) for n, cls in registry.plugins(group).items()
+                    if getattr(cls, "dof", 1) == 1)
     if len(members) == 1:
         return members[0]
     return Annotated[Union[members], Field(discriminator="type")]  # noqa: UP007

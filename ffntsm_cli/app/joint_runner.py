@@ -1,0 +1,141 @@
+"""One experiment on a plant of n > 1 joints, end to end (issue 13; docs/multi_joint.md).
+
+:func:`ffntsm_cli.app.runner.run_experiment` hands an n-joint experiment
+(:func:`~ffntsm_cli.config.joint_models.is_joint_experiment`) to :func:`execute_joint` and
+:func:`write_joint_outputs`: every controller runs with
+:func:`~ffntsm_cli.engine.multi_joint.simulate_joints` (the numpy engine; each law per joint,
+eq. (33) in vector form), its metrics come from :func:`~ffntsm_cli.model.joint_metrics.
+joint_metrics`, and the files from :mod:`ffntsm_cli.report.joint_report`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ffntsm_cli.config import resolved_yaml
+from ffntsm_cli.engine.multi_joint import simulate_joints
+from ffntsm_cli.model import registry
+from ffntsm_cli.model.controllers.vector import joint_controllers
+from ffntsm_cli.model.errors import SimulationError
+from ffntsm_cli.model.joint_metrics import joint_metric_columns, joint_metrics
+from ffntsm_cli.model.joint_signals import JointDisturbance
+from ffntsm_cli.model.metrics import METRIC_COLUMNS
+from ffntsm_cli.model.signals import Reference
+from ffntsm_cli.report.joint_report import write_joint_report
+from ffntsm_cli.report.tables import write_csv
+
+#: The assumption every per-joint bound rests on (docstrings of the controllers' bounds).
+ASSUMPTION = ("exact model (the law knows F and B), |d_i| below joint i's switching gain; "
+              "per joint, overall the largest")
+
+
+@dataclass
+class JointBuilt:
+    """The plugins of an n-joint experiment: the plant, one reference per joint, the
+    disturbance, one :class:`~ffntsm_cli.model.controllers.vector.VectorLaw` per controller."""
+
+    plant: object
+    joints: tuple
+    references: list
+    disturbance: JointDisturbance
+    laws: list
+
+
+def build_joint(experiment) -> JointBuilt:
+    """The plant, signals and controllers of a validated n-joint experiment."""
+    plant = registry.create(registry.PLANTS, experiment.plant)
+    joints = tuple(plant.joints)
+    laws = [joint_controllers(entry, joints) for entry in experiment.controllers]
+    return JointBuilt(plant, joints, [Reference(r) for r in experiment.reference],
+                      JointDisturbance(experiment.disturbance, joints), laws)
+
+
+def joint_bounds(vlaw) -> tuple[list[float], str]:
+    """Each joint's settling-time bound (NaN without one) and the formula of the first."""
+    t_max, formula = [], ""
+    for ctrl in vlaw.controllers:
+        try:
+            b = ctrl.bound()
+        except ValueError:
+            b = None
+        t_max.append(b.t_max if b is not None else math.nan)
+        formula = formula or (b.formula if b is not None else "")
+    return t_max, formula
+
+
+def joint_columns(joints) -> list[str]:
+    """The columns of an n-joint metrics.csv: one joint's, then the per-joint ones."""
+    return METRIC_COLUMNS + joint_metric_columns(joints)
+
+
+def joint_row(experiment, vlaw, joints, traj=None, error=None) -> dict:
+    """One row of an n-joint metrics.csv (a failed run: NaN metrics and the error)."""
+    entry = next(c for c in experiment.controllers if c["label"] == vlaw.label)
+    t_max, formula = joint_bounds(vlaw)
+    finite = [x for x in t_max if math.isfinite(x)]
+    row = {"label": vlaw.label, "controller": entry["type"], "source": entry.get("source"),
+           "note": entry.get("note", ""),
+           "t_max": max(finite) if len(finite) == len(t_max) and finite else math.nan,
+           "bound_formula": f"{formula} (per joint; t_max the largest)" if formula else ""}
+    row.update({f"t_max_{j}": v for j, v in zip(joints, t_max, strict=True)})
+    if error is not None:
+        row.update({c: math.nan for c in joint_columns(joints)
+                    if c not in row and c not in ("status", "error")})
+        row.update(status="failed", error=str(error))
+        return row
+    m = experiment.metrics
+    row.update(joint_metrics(
+        traj.t, traj.e1[:, 0, :], traj.u[:, 0, :], experiment.simulation.dt, joints=joints,
+        thresholds=m.thresholds(len(joints)), threshold_per_joint=isinstance(m.threshold, list),
+        norm=m.norm, mode=m.mode, sample_step=m.sample_step, window=m.window))
+    row["status"] = "ok"
+    return row
+
+
+def execute_joint(experiment, progress=None):
+    """Build, simulate and measure a validated n-joint experiment, in memory.
+
+    Returns
+    -------
+    (built, trajectories, failures, timings, rows) : tuple
+        :class:`JointBuilt`; label -> :class:`~ffntsm_cli.engine.multi_joint.
+        JointTrajectory`; label -> error; label -> seconds; one metrics row per controller.
+    """
+    built = build_joint(experiment)
+    x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
+    options = experiment.simulation.options()
+    trajs, failures, timings, rows = {}, {}, {}, []
+    for vlaw in built.laws:
+        start = time.perf_counter()
+        if progress:
+            progress(vlaw.label, 0.0)
+        try:
+            trajs[vlaw.label] = simulate_joints(built.plant, vlaw, built.references, x0,
+                                                options, built.disturbance)
+            rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
+        except SimulationError as exc:
+            failures[vlaw.label] = exc
+            rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
+        if progress:
+            progress(vlaw.label, 1.0)
+        timings[vlaw.label] = round(time.perf_counter() - start, 3)
+    return built, trajs, failures, timings, rows
+
+
+def write_joint_outputs(tmp, experiment, built: JointBuilt, trajs, rows) -> None:
+    """metrics.csv, the time series, the tables and the figures, and config.resolved.yaml
+    (manifest excluded), into ``tmp``."""
+    write_csv(tmp / "metrics.csv", joint_columns(built.joints), rows)
+    (tmp / "config.resolved.yaml").write_text(resolved_yaml(experiment), encoding="utf-8")
+    write_joint_report(tmp, experiment, built.plant, trajs, rows, ASSUMPTION)
+
+
+def joint_engines(trajs, failures) -> dict[str, dict[str, str]]:
+    """The manifest's ``engines`` of an n-joint run: the numpy engine for every controller."""
+    return {label: {"engine": "numpy", "reason": "the n-joint engine (simulate_joints) runs "
+                    "on numpy; no compiled n-joint kernel yet"}
+            for label in {**trajs, **failures}}

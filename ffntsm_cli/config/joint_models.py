@@ -1,0 +1,345 @@
+"""The experiment file of a plant of n > 1 joints (issue 13; the grammar: docs/multi_joint.md).
+
+A document whose ``plant.type`` names a plant plugin with ``dof > 1``
+(:func:`joint_plant_class`) is validated by :func:`joint_experiment_model` instead of the
+one-joint :func:`~ffntsm_cli.config.models.experiment_model`, whose plant union leaves such
+plants out (a one-joint file cannot name one). Every per-joint field is a list in joint order
+or a map by joint name, and resolves to the list; gains take a number (every joint) or one per
+joint (:func:`resolve_controller`). The sections that the n-joint runner does not take yet
+(:data:`UNSUPPORTED`) are refused with a line saying so.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any, Literal
+
+from pydantic import Field, ValidationError, model_validator
+
+from ffntsm_cli.config.checks import label_problems
+from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.models import MetricsConfig, OutputConfig, SimulationConfig
+from ffntsm_cli.model import registry
+from ffntsm_cli.model.errors import ExpressionError
+from ffntsm_cli.model.joint_signals import check_joint_disturbance
+from ffntsm_cli.model.params import Number, Strict, positive
+from ffntsm_cli.model.signals import reference_texts
+
+#: Top-level sections of a one-joint file that an n-joint file may not have yet.
+UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "evidence", "sweep",
+               "uncertainty")
+#: Controller fields that are never per joint: the entry's identity and the settings that
+#: choose the law (one law per controller).
+SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
+                 "exponent_at_one", "reaching_lemma")
+
+
+def joint_plant_class(type_name):
+    """The plant plugin named ``type_name`` when it has more than one joint, else None."""
+    if not isinstance(type_name, str):
+        return None
+    cls = registry.plugins(registry.PLANTS).get(type_name)
+    return cls if cls is not None and getattr(cls, "dof", 1) > 1 else None
+
+
+def is_joint_document(data) -> bool:
+    """Whether a parsed experiment document names a plant of n > 1 joints."""
+    plant = data.get("plant") if isinstance(data, dict) else None
+    return isinstance(plant, dict) and joint_plant_class(plant.get("type")) is not None
+
+
+def is_joint_experiment(experiment) -> bool:
+    """Whether a validated experiment is an n-joint one (:func:`joint_experiment_model`)."""
+    return getattr(experiment, "joints", None) is not None
+
+
+def _joined(joints) -> str:
+    return ", ".join(joints)
+
+
+def per_joint(value, path: tuple, joints, plant: str, what: str = "values"):
+    """A per-joint field as a list in joint order, and the problems found.
+
+    Parameters
+    ----------
+    value : list, dict or scalar
+        A list in joint order, or a map by joint name.
+    path : tuple
+        The field's path (for the problems).
+    joints : tuple of str
+    plant : str
+        The plant's type (for the messages).
+    what : str
+        What the entries are (``expressions``, ``values``).
+
+    Returns
+    -------
+    (list or None, list of (path, message))
+    """
+    n = len(joints)
+    if isinstance(value, dict):
+        problems = [(path, f"unknown joint {k} (joints: {_joined(joints)})")
+                    for k in value if k not in joints]
+        problems += [(path, f"no value for joint {j}") for j in joints if j not in value]
+        return (None if problems else [value[j] for j in joints]), problems
+    if isinstance(value, list):
+        if len(value) != n:
+            return None, [(path, f"{len(value)} {what} for the {n} joints {_joined(joints)} of "
+                                 f"{plant}: give one per joint")]
+        return list(value), []
+    one = "one expression" if what == "expressions" else "one value"
+    return None, [(path, f"{one} for the {n} joints {_joined(joints)} of {plant}: give a "
+                         f"list of {n}")]
+
+
+def _signal_problems(data: dict, key: str, joints, plant: str, check) -> list:
+    value = data.get(key, ["0"] * len(joints))
+    items, problems = per_joint(value, (key,), joints, plant, "expressions")
+    if items is None:
+        return problems
+    for i, text in enumerate(items):
+        if not isinstance(text, str | int | float) or isinstance(text, bool):
+            problems.append(((key, i), "must be an expression (text)"))
+            continue
+        try:
+            check(str(text).strip())
+        except ExpressionError as exc:
+            problems.append(((key, i), f"{exc} (joint {joints[i]})"))
+    data[key] = [str(x).strip() for x in items]
+    return problems
+
+
+def _state_problems(data: dict, joints, plant: str) -> list:
+    state = data.get("initial_state")
+    if not isinstance(state, dict):
+        return [(("initial_state",), "must be {x1: [...], x2: [...]}, one value per joint, "
+                                     "or a map by joint name")]
+    if any(j in state for j in joints) or not set(state) <= {"x1", "x2"}:
+        items, problems = per_joint(state, ("initial_state",), joints, plant)
+        if items is None:
+            return problems
+        bad = [(("initial_state", j), "must be {x1: ..., x2: ...}") for j, v in
+               zip(joints, items, strict=True) if not isinstance(v, dict) or set(v) != {"x1", "x2"}]
+        if bad:
+            return bad
+        state = {"x1": [v["x1"] for v in items], "x2": [v["x2"] for v in items]}
+    out, problems = {}, []
+    for key in ("x1", "x2"):
+        if key not in state:
+            problems.append((("initial_state", key), "required field is missing"))
+            continue
+        items, more = per_joint(state[key], ("initial_state", key), joints, plant)
+        problems += more
+        out[key] = items
+    data["initial_state"] = out if not problems else state
+    return problems
+
+
+def resolve_controller(entry: dict, index: int, joints) -> tuple[dict | None, list]:
+    """A controller entry with per-joint gains, validated joint by joint.
+
+    Parameters
+    ----------
+    entry : dict
+        ``type``, ``label`` and gains; each gain a number (every joint), a list of one per
+        joint or a map by joint name.
+    index : int
+        Its place in ``controllers`` (for the paths).
+    joints : tuple of str
+
+    Returns
+    -------
+    (dict or None, list of (path, message))
+        The resolved entry (every default written out; a gain stays a number where a number
+        was given and is a list where one per joint was) and the problems.
+    """
+    base = ("controllers", index)
+    if not isinstance(entry, dict):
+        return None, [(base, "must be a mapping (type, label, gains)")]
+    name = entry.get("type")
+    known = registry.plugins(registry.CONTROLLERS)
+    if name not in known:
+        return None, [(base + ("type",), f"unknown type {name!r}"
+                       f"{registry.suggestion(name, registry.CONTROLLERS)} (known: "
+                       f"{', '.join(known)})")]
+    n, entry, problems = len(joints), dict(entry), []
+    for key, value in list(entry.items()):
+        if isinstance(value, dict) and key not in SCALAR_FIELDS:
+            items, more = per_joint(value, base + (key,), joints, name)
+            problems += more
+            entry[key] = items if items is not None else value
+            value = entry[key]
+        if isinstance(value, list):
+            if key in SCALAR_FIELDS:
+                problems.append((base + (key,), "chooses the law (or names the entry): one "
+                                                "value for every joint"))
+            elif len(value) != n:
+                problems.append((base + (key,), f"a list of {len(value)} for the {n} joints "
+                                                f"{_joined(joints)}: give one number, or one "
+                                                "per joint"))
+    if problems:
+        return None, problems
+    model = registry.config_model(registry.CONTROLLERS, name)
+    dumps, seen = [], set()
+    for j, joint in enumerate(joints):
+        one = {k: (v[j] if isinstance(v, list) else v) for k, v in entry.items()}
+        try:
+            dumps.append(model.model_validate(one).model_dump(mode="json", by_alias=True))
+        except ValidationError as exc:
+            for err in exc.errors(include_url=False):
+                field = tuple(err["loc"])
+                listed = bool(field) and isinstance(entry.get(field[0]), list)
+                path = base + field + ((j,) if listed else ())
+                msg = err["msg"].removeprefix("Value error, ")
+                if err["type"] == "extra_forbidden":
+                    msg = "unknown field (not allowed here)"
+                if (path, msg) not in seen:
+                    seen.add((path, msg))
+                    problems.append((path, f"{msg} (joint {joint})" if listed else msg))
+    if problems:
+        return None, problems
+    controller = registry.create(registry.CONTROLLERS, model.model_validate(
+        {k: (v[0] if isinstance(v, list) else v) for k, v in entry.items()}))
+    if controller.state_names:
+        return None, [(base + ("type",), f"{name} has controller states "
+                       f"({', '.join(controller.state_names)}): not supported on n joints yet")]
+    if controller.kernel() is None:
+        return None, [(base + ("type",), f"{name} has no pure law: not supported on n joints")]
+    resolved = {}
+    for key, value in dumps[0].items():
+        resolved[key] = [d[key] for d in dumps] if isinstance(entry.get(key), list) else value
+    return resolved, []
+
+
+def _prepare(data: dict) -> dict:
+    """Turn every per-joint field of a raw document into its list (the canonical form) and
+    check the counts; raise :class:`FieldErrors` with every problem."""
+    data = dict(data)
+    cls = joint_plant_class(data["plant"]["type"])
+    joints, plant = tuple(cls.joints), data["plant"]["type"]
+    problems = [((key,), f"not supported for plants of n > 1 joints yet ({plant} has "
+                         f"{len(joints)}: {_joined(joints)})") for key in UNSUPPORTED
+                if key in data]
+    problems += _signal_problems(data, "reference", joints, plant, reference_texts)
+    problems += _signal_problems(data, "disturbance", joints, plant,
+                                 lambda s: check_joint_disturbance(s, joints))
+    problems += _state_problems(data, joints, plant)
+    controllers = data.get("controllers")
+    if isinstance(controllers, list):
+        resolved = []
+        for i, entry in enumerate(controllers):
+            item, more = resolve_controller(entry, i, joints)
+            problems += more
+            resolved.append(item if item is not None else entry)
+        labels = [c.get("label") if isinstance(c, dict) else None for c in controllers]
+        problems += [(("controllers", *p), m) for p, m in label_problems(labels)]
+        data["controllers"] = resolved
+    metrics = data.get("metrics")
+    if isinstance(metrics, dict) and isinstance(metrics.get("threshold"), list | dict):
+        items, more = per_joint(metrics["threshold"], ("metrics", "threshold"), joints, plant)
+        problems += more
+        if items is not None:
+            data["metrics"] = {**metrics, "threshold": items}
+    if problems:
+        raise FieldErrors(problems)
+    return data
+
+
+class JointInitialState(Strict):
+    """``q(0)`` (``x1``) and ``q'(0)`` (``x2``), one value per joint."""
+
+    x1: list[Number]
+    x2: list[Number]
+
+
+class JointMetricsConfig(MetricsConfig):
+    """:class:`~ffntsm_cli.config.models.MetricsConfig` with ``threshold`` a number (every
+    joint) or one per joint, and ``norm``: the whole arm's error ``|e|`` from the joints'
+    ``e1`` (``euclidean``: ``sqrt(sum e1_i^2)``; ``max``: ``max |e1_i|``)."""
+
+    threshold: positive("threshold", "metrics") | list[positive("threshold", "metrics")] = 0.01
+    norm: Literal["euclidean", "max"] = "euclidean"
+
+    def thresholds(self, n: int) -> list[float]:
+        """The band of each of ``n`` joints."""
+        t = self.threshold
+        return list(t) if isinstance(t, list) else [t] * n
+
+
+@cache
+def joint_experiment_model():
+    """Build the n-joint :class:`JointExperiment` model from the registered plugins (cached)."""
+    members = tuple(registry.config_model(registry.PLANTS, name)
+                    for name in registry.plugins(registry.PLANTS) if joint_plant_class(name))
+    from typing import Annotated, Union
+
+    plant_union = members[0] if len(members) == 1 else Annotated[
+        Union[members], Field(discriminator="type")]  # noqa: UP007
+
+    class JointExperiment(Strict):
+        """One experiment on a plant of n > 1 joints (module docstring; docs/multi_joint.md).
+
+        ``reference`` and ``disturbance`` hold one expression per joint, ``initial_state``
+        one position and one rate per joint, ``controllers`` the resolved entries
+        (:func:`resolve_controller`).
+        """
+
+        name: str = Field(pattern=r"^[A-Za-z0-9_-][A-Za-z0-9_.-]*$", max_length=80)
+        description: str = ""
+        plant: plant_union
+        reference: list[str]
+        disturbance: list[str]
+        initial_state: JointInitialState
+        controllers: list[dict[str, Any]] = Field(min_length=1, max_length=64)
+        simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+        metrics: JointMetricsConfig = Field(default_factory=JointMetricsConfig)
+        output: OutputConfig = Field(default_factory=OutputConfig)
+
+        @model_validator(mode="before")
+        @classmethod
+        def _per_joint(cls, data):
+            if not isinstance(data, dict) or not is_joint_document(data):
+                return data
+            return _prepare(data)
+
+        @model_validator(mode="after")
+        def _checks(self):
+            problems = []
+            sim = self.simulation
+            if sim.integrator not in ("rk4", "euler"):
+                problems.append((("simulation", "integrator"), "the n-joint engine runs rk4 "
+                                 "or euler (adaptive: one joint only, yet)"))
+            if sim.control_update != "sampled":
+                problems.append((("simulation", "control_update"), "the n-joint engine runs "
+                                 "control_update: sampled"))
+            if sim.record_every != 1:
+                problems.append((("simulation", "record_every"), "the n-joint engine records "
+                                 "every step: must be 1"))
+            problems += self._state_region()
+            if problems:
+                raise FieldErrors(problems)
+            return self
+
+        def _state_region(self) -> list:
+            import numpy as np
+
+            plant = registry.create(registry.PLANTS, self.plant)
+            q, dq = np.array(self.initial_state.x1), np.array(self.initial_state.x2)
+            if bool(plant.inside(q[None, :], dq[None, :])[0]):
+                return []
+            for j, joint in enumerate(self.joints):  # the joint whose own values are at fault
+                for key, arr in (("x1", q), ("x2", dq)):
+                    trial = arr.copy()
+                    trial[j] = 0.0
+                    a, b = (trial, dq) if key == "x1" else (q, trial)
+                    if bool(plant.inside(a[None, :], b[None, :])[0]):
+                        return [(("initial_state", key, j), f"must lie in the valid region "
+                                 f"{plant.valid_region} (joint {joint})")]
+            return [(("initial_state",), f"must lie in the valid region {plant.valid_region}")]
+
+        @property
+        def joints(self) -> tuple[str, ...]:
+            """The plant's joint names."""
+            return tuple(joint_plant_class(self.plant.type).joints)
+
+    return JointExperiment
