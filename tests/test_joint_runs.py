@@ -1,0 +1,223 @@
+"""n-joint experiments from a file to results (issue 13): the schema, `ffntsm run`, the metrics.
+
+Truths used: the metrics written out here by hand from the run's own time series (first entry
+by linear interpolation, TV (41) and the sample 2-norm as sums, the trapezoidal IAE); the n = 1
+runner itself (a decoupled plant of two pendulums gives, joint by joint, the metrics of each
+pendulum run alone as a one-joint file, bit for bit); the grammar's equivalent spellings (a map
+by joint name resolves to the list).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from ffntsm_cli.app.runner import run_experiment
+from ffntsm_cli.cli.main import app
+from ffntsm_cli.config import load_experiment, resolved_yaml
+from ffntsm_cli.config.joint_models import joint_experiment_model
+from ffntsm_cli.model import registry
+from ffntsm_cli.model.errors import ConfigError
+
+from .test_multi_joint import TwoPendulums
+
+ARM = {
+    "name": "arm_short",
+    "plant": {"type": "two_link_arm", "form": "rigid_links", "m1": 1.0, "m2": 1.0},
+    "reference": ["sin(0.5*pi*t)", "0.5*cos(0.5*pi*t)"],
+    "disturbance": ["0.5*sin(2*t) + 0.2*sin(q2)", "0.5*cos(2*t) + 0.2*sin(dq1)"],
+    "initial_state": {"x1": [1.0, -0.5], "x2": [0.5, 0.0]},
+    "controllers": [
+        {"type": "proposed", "label": "proposed", "derivative_term": "exact",
+         "alpha1": [1, 2], "k": 2},
+        {"type": "li", "label": "li"},
+    ],
+    "simulation": {"dt": 0.001, "t_final": 2.5},
+    "metrics": {"threshold": 0.05, "norm": "euclidean"},
+}
+
+
+def _csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def arm_run(tmp_path_factory):
+    """One CLI run of a short arm config (module-wide: it takes a few seconds)."""
+    d = tmp_path_factory.mktemp("arm")
+    cfg = d / "arm.yaml"
+    cfg.write_text(yaml.safe_dump(ARM), encoding="utf-8")
+    res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(d / "run")])
+    return res, d / "run"
+
+
+def test_cli_run_of_an_arm_config_writes_every_file(arm_run):
+    res, run = arm_run
+    assert res.exit_code == 0, res.output
+    for name in ("metrics.csv", "config.resolved.yaml", "manifest.json", "table2.csv",
+                 "table3.csv", "tables.md", "timeseries/proposed.csv", "timeseries/li.csv",
+                 *(f"figures/{k}.png" for k in ("tracking_error", "states", "phase", "control"))):
+        assert (run / name).is_file(), name
+    rows = _csv(run / "metrics.csv")
+    assert [r["label"] for r in rows] == ["proposed", "li"]
+    assert all(r["status"] == "ok" for r in rows)
+    for col in ("convergence_time_q1", "t_max_q2", "tv_u1", "effort_l2_samples_u2"):
+        assert col in rows[0]
+    t2 = _csv(run / "table2.csv")
+    assert [r["joint"] for r in t2] == ["q1", "q2", "all"] * 2
+    t3 = _csv(run / "table3.csv")
+    assert [r["input"] for r in t3] == ["u1", "u2", "sum"] * 2
+
+
+def _first_entry(t, a, thr):
+    """First entry of ``a`` into ``a <= thr``, linearly interpolated (written out)."""
+    if a[0] <= thr:
+        return t[0]
+    for k in range(1, len(a)):
+        if a[k] <= thr:
+            return t[k - 1] + (a[k - 1] - thr) / (a[k - 1] - a[k]) * (t[k] - t[k - 1])
+    return math.nan
+
+
+def test_per_joint_metrics_are_those_of_the_record(arm_run):
+    _, run = arm_run
+    for row in _csv(run / "metrics.csv"):
+        ts = _csv(run / "timeseries" / f"{row['label']}.csv")
+        t = np.array([float(r["t"]) for r in ts])
+        e = {j: np.array([float(r[f"e1_{j}"]) for r in ts]) for j in ("q1", "q2")}
+        u = {i: np.array([float(r[i]) for r in ts]) for i in ("u1", "u2")}
+        for j in ("q1", "q2"):
+            assert float(row[f"convergence_time_{j}"]) == pytest.approx(
+                _first_entry(t, np.abs(e[j]), 0.05), rel=1e-12)
+            iae = sum(0.5 * (abs(e[j][k]) + abs(e[j][k + 1])) * (t[k + 1] - t[k])
+                      for k in range(len(t) - 1))
+            assert float(row[f"iae_{j}"]) == pytest.approx(iae, rel=1e-9)
+        tv = {i: float(np.sum(np.abs(u[i][1:] - u[i][:-1]))) for i in u}
+        eff = {i: math.sqrt(float(np.sum(u[i] ** 2))) for i in u}
+        for i in u:
+            assert float(row[f"tv_{i}"]) == pytest.approx(tv[i], rel=1e-12)
+            assert float(row[f"effort_l2_samples_{i}"]) == pytest.approx(eff[i], rel=1e-12)
+            assert float(row[f"max_abs_u_{i}"]) == np.max(np.abs(u[i]))
+        assert float(row["tv"]) == pytest.approx(tv["u1"] + tv["u2"], rel=1e-12)
+        assert float(row["effort_l2_samples"]) == pytest.approx(eff["u1"] + eff["u2"], rel=1e-12)
+        norm = np.sqrt(e["q1"] ** 2 + e["q2"] ** 2)
+        assert float(row["convergence_time"]) == pytest.approx(
+            _first_entry(t, norm, 0.05), rel=1e-12)
+        # |e| <= 0.05 implies each |e1_i| <= 0.05: the whole arm converges last
+        assert float(row["convergence_time"]) >= max(float(row["convergence_time_q1"]),
+                                                     float(row["convergence_time_q2"]))
+        assert float(row["t_max"]) == max(float(row["t_max_q1"]), float(row["t_max_q2"]))
+
+
+def test_resolved_config_loads_to_itself(arm_run, tmp_path):
+    _, run = arm_run
+    text = (run / "config.resolved.yaml").read_text()
+    again = tmp_path / "again.yaml"
+    again.write_text(text)
+    exp, _ = load_experiment(again)
+    assert resolved_yaml(exp) == text
+    data = yaml.safe_load(text)
+    assert data["controllers"][0]["alpha1"] == [1.0, 2.0]  # given per joint: a list
+    assert data["controllers"][0]["k"] == 2.0  # given once: stays one number
+
+
+def test_maps_by_joint_name_resolve_to_the_lists():
+    lists, _ = load_experiment(ARM)
+    by_name = {**ARM, "reference": {"q2": ARM["reference"][1], "q1": ARM["reference"][0]},
+               "disturbance": dict(zip(("q1", "q2"), ARM["disturbance"], strict=True)),
+               "initial_state": {"q1": {"x1": 1.0, "x2": 0.5}, "q2": {"x1": -0.5, "x2": 0.0}},
+               "controllers": [{**ARM["controllers"][0], "alpha1": {"q2": 2, "q1": 1}},
+                               ARM["controllers"][1]]}
+    maps, _ = load_experiment(by_name)
+    assert resolved_yaml(maps) == resolved_yaml(lists)
+
+
+@pytest.mark.parametrize("change, where", [
+    ({"initial_state": {"x1": 1.0, "x2": 0.5}},
+     "initial_state.x1 = 1.0: one value for the 2 joints"),
+    ({"model": {"type": "two_link_arm"}}, "model: not supported for plants of n > 1 joints"),
+    ({"metrics": {"threshold": [0.1, 0.1, 0.1]}}, "metrics.threshold: 3 values for the 2 joints"),
+    ({"controllers": [{"type": "proposed", "label": "p", "switching": ["sign", "smooth"]}]},
+     "controllers[0].switching: chooses the law"),
+    ({"simulation": {"integrator": "adaptive"}}, "simulation.integrator"),
+])
+def test_a_one_joint_spelling_is_refused_on_two_joints(change, where):
+    with pytest.raises(ConfigError) as info:
+        load_experiment({**ARM, **change})
+    assert where in str(info.value)
+
+
+def test_a_one_joint_file_cannot_name_an_arm_as_its_model():
+    one = {"name": "p", "plant": {"type": "inverted_pendulum"}, "model": {"type": "two_link_arm"},
+           "initial_state": {"x1": 0.1, "x2": 0.0},
+           "controllers": [{"type": "proposed", "label": "p"}],
+           "simulation": {"dt": 0.001, "t_final": 0.1}}
+    with pytest.raises(ConfigError) as info:
+        load_experiment(one)
+    assert "model.type" in str(info.value)
+
+
+def test_leaving_the_valid_region_is_a_fault_naming_controller_time_and_state(tmp_path):
+    quad = {"name": "q", "plant": {"type": "quadrotor_attitude"},
+            "reference": ["0", "0", "0"], "disturbance": ["0", "400", "0"],
+            "initial_state": {"x1": [0, 0, 0], "x2": [0, 0, 0]},
+            "controllers": [{"type": "proposed", "label": "p"}],
+            "simulation": {"dt": 0.001, "t_final": 2}}
+    cfg = tmp_path / "q.yaml"
+    cfg.write_text(yaml.safe_dump(quad))
+    res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(tmp_path / "run")])
+    assert res.exit_code == 1
+    assert "Traceback" not in res.stderr
+    line = res.stderr.strip().splitlines()[-1]
+    assert line.startswith("error: controller 'p': ")
+    assert "valid region" in line and "at t = " in line and "theta = " in line
+    assert _csv(tmp_path / "run" / "metrics.csv")[0]["status"] == "failed"
+
+
+# ---------------------------------------------------------------------------------------------
+# a decoupled plant through the whole path: each joint is the one-joint run of that pendulum
+
+
+@pytest.fixture
+def two_pendulums(monkeypatch):
+    monkeypatch.setenv("FFNTSM_ENGINE", "numpy")  # the n = 1 engine on numpy, as the n-joint
+    monkeypatch.setitem(registry.plugins(registry.PLANTS), "two_pendulums", TwoPendulums)
+    joint_experiment_model.cache_clear()
+    yield
+    monkeypatch.undo()
+    joint_experiment_model.cache_clear()
+
+
+def test_decoupled_plant_gives_the_one_joint_runs_joint_by_joint(two_pendulums):
+    refs, dists = ["0.1*sin(2*t)", "0.2 - 0.1*cos(t)"], ["0.3*sin(3*t)", "0.2*cos(t)"]
+    ctrls = [{"type": "proposed", "label": "proposed", "alpha1": [1.0, 2.0], "k": [2.0, 1.5]},
+             {"type": "zuo", "label": "zuo", "gamma": [2.1, 2.5]}]
+    x1, x2 = [0.3, -0.2], [0.1, 0.4]
+    common = {"simulation": {"dt": 0.001, "t_final": 3.0}, "metrics": {"threshold": 0.02}}
+    rows = run_experiment({"name": "two", "plant": {"type": "two_pendulums"}, "reference": refs,
+                           "disturbance": [d.replace("x1", "a") for d in dists],
+                           "initial_state": {"x1": x1, "x2": x2}, "controllers": ctrls,
+                           **common}, write=False).rows
+    params = TwoPendulums.Params()
+    for i, (joint, values) in enumerate(zip(("a", "b"), (params.first, params.second),
+                                            strict=True)):
+        g, mc, m, l = values
+        one = run_experiment({
+            "name": "one", "plant": {"type": "inverted_pendulum", "g": g, "mc": mc, "m": m,
+                                     "l": l},
+            "reference": refs[i], "disturbance": dists[i],
+            "initial_state": {"x1": x1[i], "x2": x2[i]},
+            "controllers": [{k: (v[i] if isinstance(v, list) else v) for k, v in c.items()}
+                            for c in ctrls], **common}, write=False).rows
+        for mine, theirs in zip(rows, one, strict=True):
+            for m in ("convergence_time", "last_exit_time", "t_max", "iae", "steady_rms_e1"):
+                assert mine[f"{m}_{joint}"] == theirs[m], (joint, m)
+            assert math.isfinite(theirs["convergence_time"])
+            for m in ("tv", "effort_l2_samples", "max_abs_u"):
+                assert mine[f"{m}_u{i + 1}"] == theirs[m], (joint, m)
