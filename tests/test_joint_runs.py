@@ -221,3 +221,33 @@ def test_decoupled_plant_gives_the_one_joint_runs_joint_by_joint(two_pendulums):
             assert math.isfinite(theirs["convergence_time"])
             for m in ("tv", "effort_l2_samples", "max_abs_u"):
                 assert mine[f"{m}_u{i + 1}"] == theirs[m], (joint, m)
+
+
+def test_bound_of_an_arm_config_is_per_joint_and_the_largest_overall(arm_run):
+    """Each joint's bound is the one-joint bound of that joint's gains (Theorem 2 with
+    alpha1 = 1 on q1 and 2 on q2); the overall one is the larger; the measured times are
+    the run's metrics.csv columns."""
+    import json
+
+    res, run = arm_run
+    cfg = run.parent / "arm.yaml"
+    out = CliRunner().invoke(app, ["bound", str(cfg), "--run", str(run), "--json"])
+    assert out.exit_code == 0, out.output
+    data = json.loads(out.stdout)
+    assert data["joints"] == ["q1", "q2"] and "exact model" in data["assumption"]
+    entries = {e["label"]: e for e in data["controllers"]}
+    assert list(entries) == ["proposed q1", "proposed q2", "proposed all", "li q1", "li q2",
+                             "li all"]
+    model = registry.config_model(registry.CONTROLLERS, "proposed")
+    one = {a: registry.create(registry.CONTROLLERS, model(
+        type="proposed", label="p", derivative_term="exact", alpha1=a, k=2)).bound().t_max
+        for a in (1, 2)}
+    assert one[1] != one[2]
+    assert entries["proposed q1"]["t_max"] == one[1]
+    assert entries["proposed q2"]["t_max"] == one[2]
+    assert entries["proposed all"]["t_max"] == max(one.values())
+    row = _csv(run / "metrics.csv")[0]
+    assert entries["proposed q2"]["measured_convergence_time"] == float(
+        row["convergence_time_q2"])
+    assert entries["proposed all"]["measured_convergence_time"] == float(row["convergence_time"])
+    assert float(row["t_max"]) == entries["proposed all"]["t_max"]

@@ -363,9 +363,15 @@ def _config_mode(config: Path, overrides: list[str], run_dir: Path | None,
     if data["metrics"] is None:
         out.print(f"no run found ({data['run_dir']}/metrics.csv): `ffntsm run {data['config']}` "
                   "measures the settling times", highlight=False, markup=False)
+    elif "joints" in data:  # n joints: each joint, and |e| (label all)
+        out.print(f"measured: convergence_time_<joint> and convergence_time of "
+                  f"{data['metrics']} ({data['mode']} of |e1_i| <= threshold, and of the "
+                  f"{data['norm']} norm |e|)", highlight=False, markup=False)
     else:
         out.print(f"measured: convergence_time of {data['metrics']} ({data['mode']} of "
                   f"|e1| <= {data['threshold']:g})", highlight=False, markup=False)
+    if "assumption" in data:
+        out.print(f"bounds assume: {data['assumption']}", highlight=False, markup=False)
     if any(e["exact_settling_time"] is not None for e in data["controllers"]):
         out.print("exact T(x0): the plant's closed-form settling time to 0 from the initial "
                   "state (the measured time stops at the band)", highlight=False, markup=False)

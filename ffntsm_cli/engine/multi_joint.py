@@ -17,7 +17,7 @@ the solve below ``B_MIN`` times ``max(1, max |B_ij|)``; for n = 1 that is today'
 valid region. The first fault raises a :class:`JointSimulationError` naming the controller,
 the time and the state of every joint (of the first trajectory that failed).
 
-Not yet (docs/drafts/multi_joint.md): the compiled kernel, ``control_update: continuous``,
+Not yet (docs/multi_joint.md): the compiled kernel, ``control_update: continuous``,
 the adaptive integrator, controllers with states, running summaries without a record, a
 nominal model apart from the plant.
 """

@@ -149,9 +149,10 @@ def tracking_figure(trajs, joints, units, norm, dpi):
     return fig
 
 
-def panel_figure(kind, trajs, joints, units, dpi, names=("x1", "x2")):
+def panel_figure(kind, trajs, joints, units, dpi, names=("x1", "x2"), input_units=None):
     """States, phase portraits or inputs: a row per joint, a column per controller."""
     n, k = len(joints), len(trajs)
+    input_units = input_units or (units[2] if len(units) > 2 else "",) * n
     fig, axes = _grid(n, k, dpi=dpi, legend=kind == "states")
     handles = []
     inputs = input_names(n)
@@ -167,8 +168,8 @@ def panel_figure(kind, trajs, joints, units, dpi, names=("x1", "x2")):
                 ax.set_xlabel(f"$e_1$ of {joint} ({units[0]})")
                 ax.set_ylabel(f"$e_2$ ({units[1]})")
             else:
-                plots.plot_control(ax, view, unit=units[2] if len(units) > 2 else "")
-                unit = f" ({units[2]})" if len(units) > 2 and units[2] else ""
+                plots.plot_control(ax, view, unit=input_units[j])
+                unit = f" ({input_units[j]})" if input_units[j] else ""
                 ax.set_ylabel(f"${inputs[j][0]}_{inputs[j][1:]}${unit}")
             ax.set_title(f"{tr.label}: {joint if kind != 'control' else inputs[j]}",
                          y=1.0, pad=4.0)
@@ -186,7 +187,7 @@ def write_joint_figures(directory, output, trajs, plant, norm) -> None:
                 fig = tracking_figure(trajs, joints, units, norm, output.dpi)
             else:
                 fig = panel_figure(kind, trajs, joints, units, output.dpi,
-                                   tuple(plant.state_names))
+                                   tuple(plant.state_names), getattr(plant, "input_units", None))
             save_for(fig, directory, fname, output)
 
 

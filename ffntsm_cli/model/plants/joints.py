@@ -12,9 +12,9 @@ A :class:`JointPlant` is a :class:`~ffntsm_cli.model.plants.base.Plant` whose :a
 The one-joint interface of eq. (3) (:meth:`Plant.fb`, :meth:`Plant.kernel`) is not theirs:
 :attr:`Plant.terms` stays None and :meth:`fb` and :meth:`valid` refuse, so the single-joint
 engine can never integrate an n-joint plant by mistake. The n-joint engine is
-:mod:`ffntsm_cli.engine.multi_joint`. These plants are not registered as ``ffntsm.plants``
-entry points yet: the experiment schema (``initial_state``, ``reference``, ``disturbance``)
-knows one joint (docs/drafts/multi_joint.md).
+:mod:`ffntsm_cli.engine.multi_joint`. The built-in ones are registered as ``ffntsm.plants``
+entry points; a file that names one is validated by the n-joint schema
+(:mod:`ffntsm_cli.config.joint_models`), never the one-joint one (docs/multi_joint.md).
 """
 
 from __future__ import annotations

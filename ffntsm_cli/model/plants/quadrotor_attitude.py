@@ -167,14 +167,16 @@ def quadrotor_valid(q, phi, theta, psi, dphi, dtheta, dpsi):
 
 class QuadrotorAttitude(JointPlant):
     """A quadrotor's roll, pitch and yaw as an n = 3 plant ``eta'' = F + B u + d`` (module
-    docstring), joints ``phi, theta, psi``, inputs ``(U2, U3, U4)``. Not registered as an
-    entry point yet (:mod:`ffntsm_cli.model.plants.joints`)."""
+    docstring), joints ``phi, theta, psi``, inputs ``(U2, U3, U4)``. Entry point
+    ``quadrotor_attitude`` (:mod:`ffntsm_cli.model.plants.joints`)."""
 
     Params = QuadrotorAttitudeParams
     dof = 3
     joints = JOINT_NAMES
     valid_region = VALID_REGION
     units = (*UNITS, "N")
+    #: The unit of each input (figures and tables of n-joint runs).
+    input_units = INPUT_UNITS
     state_names = ("angle", "angular velocity")
     joint_terms = staticmethod(quadrotor_terms)
     joint_valid = staticmethod(quadrotor_valid)

@@ -234,13 +234,15 @@ def arm_valid(q, q1, q2, dq1, dq2):
 class TwoLinkArm(JointPlant):
     """The planar two-link manipulator as an n = 2 plant ``q'' = F + B u + d`` (module
     docstring): ``F = -M^-1 (C q' + g)``, ``B = M^-1``, joints ``q1, q2``, inputs the joint
-    torques. Not registered as an entry point yet (:mod:`ffntsm_cli.model.plants.joints`)."""
+    torques. Entry point ``two_link_arm`` (:mod:`ffntsm_cli.model.plants.joints`)."""
 
     Params = TwoLinkArmParams
     dof = 2
     joints = JOINT_NAMES
     valid_region = VALID_REGION
     units = UNITS
+    #: The unit of each input, the joint torques (figures and tables of n-joint runs).
+    input_units = (UNITS[2], UNITS[2])
     state_names = ("angle", "angular velocity")
     joint_terms = staticmethod(arm_terms)
     joint_valid = staticmethod(arm_valid)

@@ -1,5 +1,4 @@
-# DRAFT (issue 13): cannot run until the engine and the schema take n joints; the grammar is
-# docs/drafts/multi_joint.md. Meant to become configs/arm_feng2002.yaml.
+# Issue 13, a plant of n joints (the grammar: docs/multi_joint.md); results/arm_feng2002/.
 #
 # The nonsingular-terminal-SMC benchmark of Feng, Yu & Man, "Non-singular terminal sliding
 # mode control of rigid manipulators", Automatica 38 (2002) 2159-2167: a planar two-link arm

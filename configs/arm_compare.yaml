@@ -1,5 +1,4 @@
-# DRAFT (issue 13): cannot run until the engine and the schema take n joints; the grammar is
-# docs/drafts/multi_joint.md. Meant to become configs/arm_compare.yaml.
+# Issue 13, a plant of n joints (the grammar: docs/multi_joint.md); results/arm_compare/.
 #
 # The five controllers of issue 13 (the proposed law, the three reconstructed peers, and
 # super-twisting once it exists) on a planar two-link arm tracking a smooth joint reference
@@ -12,7 +11,7 @@
 # inertias I_i about those centres. Here two uniform rods (lc_i = l_i/2, I_i = m_i l_i^2/12,
 # filled in when lc_i and I_i are absent): a neutral arm, 1 kg and 1 m a link, that is no robot
 # in particular; it is the form in which a real arm's data is given. Without the rotor inertias
-# of Feng et al.'s arm (J1 = J2 = 5 kg m^2, docs/drafts/arm_feng2002.yaml, the other form) it
+# of Feng et al.'s arm (J1 = J2 = 5 kg m^2, configs/arm_feng2002.yaml, the other form) it
 # is light and fast: M's smallest eigenvalue is about 0.07 kg m^2, at q2 = 0.
 #
 # Disturbance: an acceleration on each joint (q'' = F + B u + d), |d_i| <= 0.7 rad/s^2 below

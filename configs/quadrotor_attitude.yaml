@@ -1,5 +1,4 @@
-# DRAFT (issue 13): cannot run until the engine and the schema take n joints; the grammar is
-# docs/drafts/multi_joint.md. Meant to become configs/quadrotor_attitude.yaml.
+# Issue 13, a plant of n joints (the grammar: docs/multi_joint.md); results/quadrotor_attitude/.
 #
 # A quadrotor's roll, pitch and yaw regulated back to level from a set of attitude steps, by
 # the project's controllers with per-joint outputs. The plant
@@ -12,9 +11,9 @@
 # rotor speed omega_r is not in those sources; 30 rad/s is what a 0.01 N m yaw torque takes
 # near OS4's hover speed (the plant's docstring derives it), held constant over the run.
 #
-# The steps: regulation to level (reference 0) from the initial attitude; the sweep below runs
-# four steps, from small to large (pitch 1.2 rad is within |theta| < pi/2, where B is
-# invertible). Disturbance: an angular acceleration on each axis, |d_i| <= 0.3 rad/s^2, below
+# The steps: regulation to level (reference 0) from the initial attitude; the sweep at the
+# end (commented out) lists four steps, from small to large (pitch 1.2 rad is within
+# |theta| < pi/2, where B is invertible). Disturbance: an angular acceleration on each axis, |d_i| <= 0.3 rad/s^2, below
 # every switching gain.
 name: quadrotor_attitude
 description: >
@@ -92,10 +91,13 @@ metrics:
   mode: first_entry
 output:
   directory: results
-sweep:                   # ffntsm sweep: the four steps, paired axis by axis
-  mode: zip
-  over:
-    initial_state.x1.0: [0.3, 0.6, 1.0, 1.2]     # roll step, rad
-    initial_state.x1.1: [-0.2, -0.4, -0.8, 1.2]  # pitch step, rad
-    initial_state.x1.2: [0.5, 1.0, 2.0, 3.0]     # yaw step, rad
-  metric: convergence_time
+# The four steps, from small to large, as a sweep once `ffntsm sweep` takes n joints (not yet:
+# the n-joint schema refuses sweep:); until then one step at a time with --set:
+#   ffntsm run configs/quadrotor_attitude.yaml --set initial_state.x1=[1.2,1.2,3.0]
+# sweep:                   # ffntsm sweep: the four steps, paired axis by axis
+#   mode: zip
+#   over:
+#     initial_state.x1.0: [0.3, 0.6, 1.0, 1.2]     # roll step, rad
+#     initial_state.x1.1: [-0.2, -0.4, -0.8, 1.2]  # pitch step, rad
+#     initial_state.x1.2: [0.5, 1.0, 2.0, 3.0]     # yaw step, rad
+#   metric: convergence_time
