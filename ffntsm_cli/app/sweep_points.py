@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from ffntsm_cli.config import load_experiment, validate_data
+from ffntsm_cli.config.joint_models import is_joint_experiment
 from ffntsm_cli.config.loader import (
     Source,
     apply_override,
@@ -84,6 +85,10 @@ def load_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=N
         For an invalid file, override or spec, or nothing to sweep.
     """
     experiment, data = load_experiment(config, list(overrides))
+    if is_joint_experiment(experiment):
+        raise ConfigError(f"{config}: sweeps of plants of n > 1 joints are not supported yet "
+                          f"({experiment.plant.type}: {', '.join(experiment.joints)}); run one "
+                          "point at a time with ffntsm run --set PATH=VALUE (docs/multi_joint.md)")
     if experiment.cases:
         raise ConfigError(f"{config}: a sweep does not combine with cases: sweep the plant "
                           "fields instead (e.g. --over 'plant.m=[0.1, 0.2]')")
