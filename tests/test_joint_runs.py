@@ -263,3 +263,11 @@ def test_a_sweep_of_an_arm_config_is_refused_in_one_line(tmp_path):
     assert res.stderr.startswith(f"error: {cfg}: sweeps of plants of n > 1 joints are not "
                                  "supported yet")
     assert not (tmp_path / "sw").exists()
+
+
+def test_the_python_api_says_it_does_not_take_n_joints_yet():
+    import ffntsm_cli
+    from ffntsm_cli.model.errors import FfntsmError
+
+    with pytest.raises(FfntsmError, match="n > 1 joints is not in the Python API"):
+        ffntsm_cli.run(ARM)
