@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from ffntsm_cli.config.checks import label_problems
+from ffntsm_cli.config.checks import _sampling_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
 from ffntsm_cli.config.models import MetricsConfig, OutputConfig, SimulationConfig
 from ffntsm_cli.model import registry
@@ -315,6 +315,7 @@ def joint_experiment_model():
             if sim.record_every != 1:
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))
+            problems += _sampling_problems(self)  # metrics.sample_step and window, as n = 1
             problems += self._state_region()
             if problems:
                 raise FieldErrors(problems)
