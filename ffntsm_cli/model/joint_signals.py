@@ -39,6 +39,18 @@ def disturbance_variables(joints) -> tuple[str, ...]:
     return names
 
 
+def check_joint_disturbance(source: str, joints) -> None:
+    """Refuse a disturbance expression in :func:`disturbance_variables` that
+    :func:`~ffntsm_cli.model.expressions.check_expression` refuses or that folds to an
+    infinity, NaN or a complex number.
+
+    Raises
+    ------
+    ExpressionError
+    """
+    derivative_texts(Expression.parse(source, disturbance_variables(joints)), "t", (0,))
+
+
 class JointDisturbance:
     """One disturbance expression per joint, ``d(t, q, q') -> (N, n)``.
 
@@ -61,7 +73,7 @@ class JointDisturbance:
         if len(sources) != len(joints):
             raise ExpressionError(f"disturbance: {len(sources)} expressions for the "
                                   f"{len(joints)} joints {', '.join(joints)}: give one per joint")
-        self.joints = joints
+        self.joints, self.sources = joints, sources
         self.variables = disturbance_variables(joints)
         self.expressions = tuple(Expression.parse(s, self.variables) for s in sources)
         texts = [derivative_texts(ex, "t", (0,)) for ex in self.expressions]

@@ -157,7 +157,7 @@ def control_signal(traj) -> tuple[str, str]:
     """The input a control figure shows: ``("u_applied", label)`` when the run recorded the
     input the plant received (a control period, a delay or an actuator), else ``("u", ...)``
     (the controller's command is then what the plant received)."""
-    if traj.u_applied is not None:
+    if getattr(traj, "u_applied", None) is not None:  # a joint's view has none
         return "u_applied", "applied $u$"
     return "u", "$u$"
 
