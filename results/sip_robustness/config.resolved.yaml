@@ -131,6 +131,10 @@ uncertainty:
     plant.m: relative(0.2)
     plant.l: relative(0.2)
     plant.mc: relative(0.2)
+  figures:
+    box: robustness_box.png
+    envelope: robustness_envelope.png
+    cdf: robustness_cdf.png
 ablation:
   conditions:
   - ideal
