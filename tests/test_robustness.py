@@ -261,3 +261,17 @@ def test_sensor_noise_of_a_sample_does_not_depend_on_its_chunk(tmp_path):
         "samples: 24", "samples: 10"), "other.yaml"), out=tmp_path / "other", executor="local")
     assert (tmp_path / "other" / "robustness.csv").read_bytes() != (
         tmp_path / "one" / "robustness.csv").read_bytes()
+
+
+def test_dask_gives_the_files_of_this_process(tmp_path):
+    """Issue 12: pool vs Dask give identical files. A noisy study (each sample's noise keyed by
+    its index in the study, not by the worker that runs it) on a Dask LocalCluster of two
+    worker processes, chunks of 3, against one process, one chunk."""
+    pytest.importorskip("distributed")
+    noisy = BASE + STUDY + "sensor: {std: [0.001, 0.01], seed: 3}\n"
+    cfg = write(tmp_path, noisy.replace("samples: 24", "samples: 8"))
+    run_experiment(cfg, out=tmp_path / "here", executor="local", chunk_size=8)
+    dask = run_experiment(cfg, out=tmp_path / "dask", executor="dask", workers=2, chunk_size=3)
+    assert dask.robustness.info["executor"] == "dask" and dask.robustness.info["tasks"] > 2
+    for name in ("robustness.csv", "robustness_summary.csv", "robustness_envelope.csv"):
+        assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "here" / name).read_bytes()
