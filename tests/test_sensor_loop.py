@@ -139,15 +139,15 @@ def test_a_config_with_a_sensor_runs_it(tmp_path):
         "noise": "uniform", "std": [1e-3, 0.01], "quantization": {"x1": 1e-4}, "seed": 3})))
     exp, _ = load_experiment(cfg)
     o = exp.run_options()
-    assert o.sensor == (2.0, 1e-3, 0.01, 1e-4, 0.0, 0, 0, 0, 0) and o.sensor_seed == 3
+    assert o.sensor == (2.0, 1e-3, 0.01, 1e-4, 0.0, 0, 0, 0, 0, 0, 0) and o.sensor_seed == 3
     assert o.realistic
     cfg2 = write(tmp_path, yaml.safe_dump(_doc(sensor={"std": {"x2": 0.5}})), "y.yaml")
     o2 = load_experiment(cfg2)[0].run_options()
-    assert o2.sensor == (1.0, 0.0, 0.5, 0.0, 0.0, 0, 0, 0, 0) and o2.sensor_seed == 0
+    assert o2.sensor == (1.0, 0.0, 0.5, 0.0, 0.0, 0, 0, 0, 0, 0, 0) and o2.sensor_seed == 0
     cfg3 = write(tmp_path, yaml.safe_dump(_doc(sensor={
         "measured": ["x1"], "estimator": {"type": "levant", "L": 50}})), "z.yaml")
     o3 = load_experiment(cfg3)[0].run_options()
-    assert o3.sensor == (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 50.0, 1.5, 1.1)
+    assert o3.sensor == (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 50.0, 1.5, 1.1, 0.0, 0.0)
     plain, _ = load_experiment(CONFIGS / "double_integrator.yaml")
     assert plain.run_options().sensor is None and not plain.run_options().realistic
     assert "sensor" not in plain.model_dump()
@@ -213,3 +213,58 @@ def test_the_estimate_converges_to_the_sampled_accuracy(engine):
         err = np.max(np.abs(tr.x2_measured - tr.x2)[500:])
         assert 0.5 * L * 1e-3 < err < 3.0 * L * 1e-3, (L, err)
         assert np.max(np.abs(tr.x1[-1])) < 2e-3
+
+
+def _band_limited_noise(monkeypatch, engine, bandwidth):
+    import yaml
+
+    from ffntsm_cli.app.runner import run_experiment
+
+    from .conftest import ROOT
+
+    if engine == "numpy":
+        monkeypatch.setenv("FFNTSM_ENGINE", "numpy")
+    doc = yaml.safe_load((ROOT / "configs" / "sip_compare.yaml").read_text())
+    doc["controllers"] = doc["controllers"][:1]
+    doc["output"] = {"figures": {}}
+    doc["simulation"]["t_final"] = 20.0
+    doc["metrics"]["window"] = [0, 20]
+    doc["sensor"] = {"std": [0.01, 0.0], "seed": 4, "bandwidth": [bandwidth, 0.0]}
+    doc["control"] = {"period": 0.002}
+    tr = run_experiment(doc, write=False).trajectories["proposed"]
+    # at each control sample (every 2nd step) the held measurement minus the truth is std * n
+    return (np.asarray(tr.column("x1_measured")) - np.asarray(tr.column("x1")))[::2][1:]
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy"])
+def test_band_limited_noise_keeps_its_variance_and_has_the_filters_correlation(monkeypatch,
+                                                                              engine):
+    """sensor.bandwidth: 5 Hz at a 2 ms period is the pole a = exp(-2 pi 5 0.002) = 0.9391 of
+    a variance-keeping first-order filter (an Ornstein-Uhlenbeck process sampled exactly): the
+    lag-1 autocorrelation of the noise is a, its std the std asked for. 10^4 samples: the
+    autocorrelation's standard error is (1 - a^2)/sqrt(N) = 0.0012 (tolerance 0.01), the std's
+    about 4 % for N (1 - a)/(1 + a) = 314 independent samples (tolerance 20 %)."""
+    n = _band_limited_noise(monkeypatch, engine, 5.0)
+    a = math.exp(-2 * math.pi * 5.0 * 0.002)
+    assert abs(np.corrcoef(n[:-1], n[1:])[0, 1] - a) < 0.01
+    assert abs(n.std() / 0.01 - 1) < 0.2
+    white = _band_limited_noise(monkeypatch, engine, 0.0)
+    assert abs(np.corrcoef(white[:-1], white[1:])[0, 1]) < 0.05  # 5 standard errors
+    assert abs(white.std() / 0.01 - 1) < 0.05
+
+
+def test_a_bandwidth_at_or_above_the_control_nyquist_frequency_is_refused():
+    import yaml
+
+    from ffntsm_cli.config import load_experiment
+    from ffntsm_cli.model.errors import ConfigError
+
+    from .conftest import ROOT
+
+    doc = yaml.safe_load((ROOT / "configs" / "sip_compare.yaml").read_text())
+    doc["sensor"] = {"std": [0.01, 0.0], "bandwidth": [250.0, 0.0]}
+    doc["control"] = {"period": 0.002}
+    with pytest.raises(ConfigError) as err:
+        load_experiment(doc)
+    line = "\n".join(err.value.lines)
+    assert "sensor.bandwidth.x1" in line and "Nyquist frequency" in line and "250 Hz" in line

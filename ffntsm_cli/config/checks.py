@@ -205,6 +205,22 @@ def _sensor_problems(experiment) -> list[tuple[tuple, str]]:
             for field in ("std", "quantization") if getattr(sensor, field).x2 != 0]
 
 
+def _bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
+    """A band-limited noise whose corner frequency is not below the Nyquist frequency of the
+    control samples (the filter's pole would be ~0: the noise would be white)."""
+    sensor, sim = experiment.sensor, experiment.simulation
+    if sensor is None or sim is None:
+        return []
+    control = experiment.control
+    period = sim.dt if control is None or control.period is None else control.period
+    nyquist = 1.0 / (2.0 * period)
+    return [(("sensor", "bandwidth", state), f"must be below the Nyquist frequency of the "
+                                             f"control samples, {nyquist:g} Hz (period "
+                                             f"{period:g} s), got {f:g}")
+            for state, f in zip(("x1", "x2"), sensor.bandwidth.pair(), strict=True)
+            if f >= nyquist]
+
+
 def _uncertainty_problems(experiment) -> list[tuple[tuple, str]]:
     from ffntsm_cli.config.uncertainty_paths import uncertainty_problems
 
@@ -262,6 +278,7 @@ CROSS_CHECKS = (
     (("controllers", "simulation"), _stateful_problems),
     (("control", "actuator", "sensor", "simulation", "evidence"), _control_problems),
     (("sensor", "plant"), _sensor_problems),
+    (("sensor", "control", "simulation"), _bandwidth_problems),
     (("uncertainty", "plant", "initial_state", "simulation", "cases", "parameters", "sensor"),
      _uncertainty_problems),
     (("uncertainty", "output"), _study_figure_problems),

@@ -7,9 +7,10 @@ metrics stay on the true state.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_serializer, model_validator
 
 from ffntsm_cli.engine.realistic import sensor_vector
 from ffntsm_cli.model.differentiator import LevantParams
@@ -56,7 +57,11 @@ class SensorConfig(Strict):
     ``>= 0``, default 0: exact), and the noise ``seed`` (an integer ``>= 0``): the noise of
     trajectory ``i`` at control sample ``m`` is the counter-based draw ``(seed, i, m, state)``
     of :mod:`ffntsm_cli.model.noise`. ``measured`` (default both) lists the measured states;
-    without ``x2`` the controller's ``x2`` is the ``estimator``'s (required then)."""
+    without ``x2`` the controller's ``x2`` is the ``estimator``'s (required then).
+    ``bandwidth`` (Hz per state, default 0: white) band-limits the noise: each state's draws
+    go through a first-order low-pass filter of that corner frequency that keeps the variance
+    (:func:`~ffntsm_cli.model.noise.lowpass_update`); it must stay below the Nyquist frequency
+    of the control samples (checked with ``control.period``)."""
 
     noise: Literal["gaussian", "uniform"] = "gaussian"
     std: PerState = Field(default_factory=PerState)
@@ -65,6 +70,7 @@ class SensorConfig(Strict):
     measured: list[Literal["x1", "x2"]] = Field(default_factory=lambda: ["x1", "x2"],
                                                 min_length=1, max_length=2)
     estimator: LevantEstimator | None = None
+    bandwidth: PerState = Field(default_factory=PerState)
 
     @model_validator(mode="after")
     def _estimator(self):
@@ -88,7 +94,7 @@ class SensorConfig(Strict):
                              "from measured or the estimator")
         return self
 
-    _maps = field_validator("std", "quantization", mode="before")(classmethod(
+    _maps = field_validator("std", "quantization", "bandwidth", mode="before")(classmethod(
         lambda cls, v: _as_map(v)))
 
     @field_validator("seed", mode="before")
@@ -98,9 +104,17 @@ class SensorConfig(Strict):
             raise ValueError(f"seed must be a whole number with 0 <= seed < 2^63 (got {v!r})")
         return v
 
+    @model_serializer(mode="wrap")
+    def _without_white_bandwidth(self, handler):
+        data = handler(self)
+        if self.bandwidth.pair() == (0.0, 0.0):  # white noise resolves as before bandwidth
+            data.pop("bandwidth", None)
+        return data
+
     def vector(self) -> tuple[float, ...]:
         """``SimulationOptions.sensor``: :func:`ffntsm_cli.engine.realistic.sensor_vector`."""
         e = self.estimator
         levant = None if e is None else (e.L, e.lambda1, e.lambda0)
+        tau = tuple(0.0 if f == 0 else 1.0 / (2.0 * math.pi * f) for f in self.bandwidth.pair())
         return tuple(float(v) for v in sensor_vector(self.noise, self.std.pair(),
-                                                     self.quantization.pair(), levant))
+                                                     self.quantization.pair(), levant, tau))

@@ -58,7 +58,14 @@ and ``rec[i, 8 + len(z)]``. Off, this branch is pruned and the loop is the ideal
 
 from __future__ import annotations
 
-from ffntsm_cli.engine.realistic import actuator_start, command, estimate, line_reset, measure
+from ffntsm_cli.engine.realistic import (
+    actuator_start,
+    command,
+    estimate,
+    line_reset,
+    measure,
+    noise_poles,
+)
 from ffntsm_cli.engine.steps import (
     RK4_CONTINUOUS,
     SUMMARY_STATE,
@@ -115,6 +122,8 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
     m = 0  # samples so far (realistic); the next is at step next_ctl
     next_ctl = 0
     h = period * dt
+    n1, n2 = y1, y2  # the sensor's unit-variance noise of the last sample (band-limited)
+    a1, a2 = noise_poles(sen, h)
     if realistic:
         line_reset(line)
     acc = summary_start(full_like(y1, 0.0))
@@ -134,7 +143,7 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
             else:
                 ym1, ym2 = y1, y2
                 if realistic and sen[0] != 0.0:
-                    ym1, ym2 = measure(sen, seed, tid, m, y1, y2)
+                    ym1, ym2, n1, n2 = measure(sen, seed, tid, m, y1, y2, n1, n2, a1, a2)
                     if sen[5] != 0.0:
                         d0, d1 = estimate(sen, m, ym1, d0, d1, h)
                         ym2 = d1

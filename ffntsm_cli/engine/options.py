@@ -96,7 +96,7 @@ class SimulationOptions:
     actuator : tuple of 4 floats or None
         ``(limit, rate_limit, lag, dead_zone)``
         (:func:`ffntsm_cli.model.actuator.actuator_vector`), or None for an ideal actuator.
-    sensor : tuple of 9 floats or None
+    sensor : tuple of 11 floats (or 9: white noise) or None
         ``(kind, std_x1, std_x2, q_x1, q_x2, est, L, lambda1, lambda0)``
         (:func:`ffntsm_cli.engine.realistic.sensor_vector`), or None: the controller sees the
         true state.
@@ -161,10 +161,12 @@ class SimulationOptions:
                 raise ValueError("actuator must be (limit, rate_limit, lag, dead_zone)")
         if self.sensor is not None:
             object.__setattr__(self, "sensor", tuple(float(v) for v in self.sensor))
-            if len(self.sensor) != 9 or self.sensor[0] not in (1.0, 2.0) or min(
+            if len(self.sensor) == 9:  # without the noise's time constants: white noise
+                object.__setattr__(self, "sensor", (*self.sensor, 0.0, 0.0))
+            if len(self.sensor) != 11 or self.sensor[0] not in (1.0, 2.0) or min(
                     self.sensor[1:]) < 0:
                 raise ValueError("sensor must be (kind 1 or 2, std_x1, std_x2, q_x1, q_x2, "
-                                 "est, L, lambda1, lambda0), each >= 0")
+                                 "est, L, lambda1, lambda0, tau_x1, tau_x2), each >= 0")
         if int(self.sensor_seed) != self.sensor_seed or not 0 <= self.sensor_seed < 2**63:
             raise ValueError(f"sensor_seed must be a whole number >= 0, got "
                              f"{self.sensor_seed!r}")

@@ -38,7 +38,13 @@ import numpy as np
 from ffntsm_cli.model.actuator import actuator_start, actuator_update, actuator_vector
 from ffntsm_cli.model.differentiator import levant_start, levant_update
 from ffntsm_cli.model.jit import jitable
-from ffntsm_cli.model.noise import normal, quantize, uniform
+from ffntsm_cli.model.noise import (
+    lowpass_coefficient,
+    lowpass_update,
+    normal,
+    quantize,
+    uniform,
+)
 
 __all__ = ["NOISE_KINDS", "actuator_start", "command", "control_args", "delay_line",
            "estimate", "line_reset", "measure", "sensor_args", "sensor_vector"]
@@ -98,10 +104,11 @@ def command(line, m, delay, u, state, h, act):
 
 
 def sensor_vector(noise: str = "gaussian", std=(0.0, 0.0), quantization=(0.0, 0.0),
-                  levant=None) -> np.ndarray:
+                  levant=None, tau=(0.0, 0.0)) -> np.ndarray:
     """The sensor's parameter vector of :func:`measure` and :func:`estimate`:
-    ``[kind, std_x1, std_x2, q_x1, q_x2, est, L, lambda1, lambda0]`` (``kind``:
-    :data:`NOISE_KINDS`; ``est`` 1 when ``x2`` is estimated, with Levant's gains after it).
+    ``[kind, std_x1, std_x2, q_x1, q_x2, est, L, lambda1, lambda0, tau_x1, tau_x2]``
+    (``kind``: :data:`NOISE_KINDS`; ``est`` 1 when ``x2`` is estimated, with Levant's gains
+    after it; ``tau`` the time constants of the band-limited noise, 0: white).
 
     Parameters
     ----------
@@ -114,14 +121,19 @@ def sensor_vector(noise: str = "gaussian", std=(0.0, 0.0), quantization=(0.0, 0.
     levant : (float, float, float) or None
         ``(L, lambda1, lambda0)`` of the differentiator that estimates ``x2``
         (:class:`~ffntsm_cli.model.differentiator.LevantParams`), or None: ``x2`` measured.
+    tau : (float, float)
+        Time constants (s) of the noise on ``x1`` and ``x2``: the white draws go through the
+        variance-keeping first-order low-pass filter
+        :func:`~ffntsm_cli.model.noise.lowpass_update` (corner frequency ``1/(2 pi tau)``);
+        0: white noise, the draws themselves.
     """
     est = [0.0, 0.0, 0.0, 0.0] if levant is None else [1.0, *map(float, levant)]
     return np.array([float(NOISE_KINDS[noise]), *map(float, std), *map(float, quantization),
-                     *est])
+                     *est, *map(float, tau)])
 
 
 #: Length of :func:`sensor_vector`.
-NSENSOR = 9
+NSENSOR = 11
 #: The sensor vector of no sensor model (kind 0): the controller sees the true state.
 SENSOR_OFF = np.zeros(NSENSOR)
 
@@ -136,8 +148,12 @@ def draw(kind, seed, tid, m, channel):
 
 
 @jitable
-def measure(sen, seed, tid, m, y1, y2):
-    """The measured state at sample ``m``: ``quantize(x + std w, q)`` per state.
+def measure(sen, seed, tid, m, y1, y2, n1, n2, a1, a2):
+    """The measured state at sample ``m``: ``quantize(x + std n, q)`` per state, where ``n``
+    is the white draw ``w`` of the sample, or with ``tau > 0`` the band-limited noise
+    ``n_m = a n_{m-1} + sqrt(1 - a^2) w_m`` (:func:`~ffntsm_cli.model.noise.lowpass_update`,
+    started stationary at ``n_0 = w_0``; ``a = exp(-h/tau)`` for the control period ``h``,
+    :func:`noise_poles`).
 
     Parameters
     ----------
@@ -151,15 +167,33 @@ def measure(sen, seed, tid, m, y1, y2):
         The sample's number.
     y1, y2 : float or ndarray
         The true state.
+    n1, n2 : float or ndarray
+        The unit-variance noise of the previous sample (any value at ``m = 0``).
+    a1, a2 : float
+        The filters' poles (:func:`noise_poles`; 0: white).
 
     Returns
     -------
-    (ym1, ym2) : tuple
+    (ym1, ym2, n1, n2) : tuple
+        The measured state and this sample's unit-variance noise.
     """
     kind = sen[0]
-    ym1 = quantize(y1 + sen[1] * draw(kind, seed, tid, m, 0), sen[3])
-    ym2 = quantize(y2 + sen[2] * draw(kind, seed, tid, m, 1), sen[4])
-    return ym1, ym2
+    w1, w2 = draw(kind, seed, tid, m, 0), draw(kind, seed, tid, m, 1)
+    if m > 0 and a1 > 0.0:
+        w1 = lowpass_update(n1, w1, a1)
+    if m > 0 and a2 > 0.0:
+        w2 = lowpass_update(n2, w2, a2)
+    ym1 = quantize(y1 + sen[1] * w1, sen[3])
+    ym2 = quantize(y2 + sen[2] * w2, sen[4])
+    return ym1, ym2, w1, w2
+
+
+@jitable
+def noise_poles(sen, h):
+    """The poles ``a = exp(-h/tau)`` of the band-limited noise of the sensor vector ``sen``
+    sampled every ``h`` seconds (0 for white noise; :func:`ffntsm_cli.model.noise.
+    lowpass_coefficient`)."""
+    return lowpass_coefficient(h, sen[9]), lowpass_coefficient(h, sen[10])
 
 
 @jitable
@@ -179,7 +213,7 @@ def estimate(sen, m, ym1, d0, d1, h):
     """
     if m == 0:
         return levant_start(ym1, 0.0 * ym1)
-    return levant_update(d0, d1, ym1, h, sen[6:])
+    return levant_update(d0, d1, ym1, h, sen[6:9])
 
 
 def control_args(options) -> tuple:
