@@ -3,7 +3,8 @@
 :func:`ffntsm_cli.app.runner.run_experiment` hands an n-joint experiment
 (:func:`~ffntsm_cli.config.joint_models.is_joint_experiment`) to :func:`execute_joint` and
 :func:`write_joint_outputs`: every controller runs with
-:func:`~ffntsm_cli.engine.multi_joint.simulate_joints` (the numpy engine; each law per joint,
+:func:`~ffntsm_cli.engine.joint_kernels.simulate_joints_compiled` (the compiled n-joint
+engine, the numpy one where no kernel can be built; each law per joint,
 eq. (33) in vector form), its metrics come from :func:`~ffntsm_cli.model.joint_metrics.
 joint_metrics`, and the files from :mod:`ffntsm_cli.report.joint_report`.
 """
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.config import resolved_yaml
-from ffntsm_cli.engine.multi_joint import simulate_joints
+from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.errors import SimulationError
@@ -114,8 +115,8 @@ def execute_joint(experiment, progress=None):
         if progress:
             progress(vlaw.label, 0.0)
         try:
-            trajs[vlaw.label] = simulate_joints(built.plant, vlaw, built.references, x0,
-                                                options, built.disturbance)
+            trajs[vlaw.label] = simulate_joints_compiled(built.plant, vlaw, built.references,
+                                                         x0, options, built.disturbance)
             rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
         except SimulationError as exc:
             failures[vlaw.label] = exc
@@ -135,7 +136,15 @@ def write_joint_outputs(tmp, experiment, built: JointBuilt, trajs, rows) -> None
 
 
 def joint_engines(trajs, failures) -> dict[str, dict[str, str]]:
-    """The manifest's ``engines`` of an n-joint run: the numpy engine for every controller."""
-    return {label: {"engine": "numpy", "reason": "the n-joint engine (simulate_joints) runs "
-                    "on numpy; no compiled n-joint kernel yet"}
-            for label in {**trajs, **failures}}
+    """The manifest's ``engines`` of an n-joint run: per controller, the engine that ran it and
+    why (:func:`~ffntsm_cli.engine.joint_kernels.simulate_joints_compiled` records both; a
+    failed run says it failed)."""
+    out = {}
+    for label, tr in trajs.items():
+        info = getattr(tr, "info", None) or {}
+        engine = str(info.get("engine", "numpy"))
+        out[label] = {"engine": "numba" if engine == "kernel" else engine,
+                      "reason": str(info.get("engine_note", ""))}
+    for label in failures:
+        out[label] = {"engine": "n/a", "reason": "the run failed (metrics.csv has the error)"}
+    return out
