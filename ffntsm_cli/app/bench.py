@@ -58,6 +58,8 @@ from ffntsm_cli.app.bench_process import find_config, process_part
 from ffntsm_cli.app.bench_realistic import realistic_part
 from ffntsm_cli.app.bench_study import study_part
 from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
+from ffntsm_cli.app.bench_table import best as _best
+from ffntsm_cli.app.bench_table import cpu_seconds as _cpu
 from ffntsm_cli.app.bench_user_loops import python_loop, user_closed_loop
 from ffntsm_cli.app.machine import describe
 
@@ -105,21 +107,6 @@ def _sim2():
     ctrl = create(CONTROLLERS, config_model(CONTROLLERS, "proposed")(type="proposed",
                                                                      label="proposed"))
     return plant, ctrl, Reference(REFERENCE), Disturbance(DISTURBANCE)
-
-
-def _best(fn, repeat):
-    best, out = math.inf, None
-    for _ in range(max(1, repeat)):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
-def _cpu() -> float:
-    """CPU seconds of this process (all threads)."""
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
 
 
 def _tv(u) -> float:

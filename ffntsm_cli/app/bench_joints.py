@@ -24,12 +24,13 @@ bounded disturbance ``d = (0.5 sin 2t, 0.3 cos 3t)`` (rad/s^2), ``q(0) = (1, -0.
 from __future__ import annotations
 
 import math
-import resource
 import time
 
 import numpy as np
 
 from ffntsm_cli.app.bench_table import Row, information, ratio, target
+from ffntsm_cli.app.bench_table import best as _best
+from ffntsm_cli.app.bench_table import cpu_seconds as _cpu
 
 REFERENCES = ("sin(0.5*pi*t)", "0.5*cos(0.5*pi*t)")
 DISTURBANCE = ("0.5*sin(2*t)", "0.3*cos(3*t)")
@@ -113,12 +114,6 @@ def arm_loop(law):
     return loop
 
 
-def _cpu() -> float:
-    """CPU seconds of this process (all threads)."""
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
-
-
 def _alternate(fns, repeat):
     """``(best wall s, best CPU s, last result)`` of each function, called in turn
     ``repeat`` times."""
@@ -130,15 +125,6 @@ def _alternate(fns, repeat):
             slot[0] = min(slot[0], time.perf_counter() - t0)
             slot[1] = min(slot[1], _cpu() - c0)
     return [tuple(slot) for slot in best]
-
-
-def _best(fn, repeat):
-    best, out = math.inf, None
-    for _ in range(max(1, repeat)):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def joints_part(dt: float, horizon: float, batch: int, batch_horizon: float,

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 import operator
+import resource
+import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -107,3 +109,20 @@ def engine_targets(single: float, bare: float, batch: float, bare_batch: float,
                    ">=", BATCH_TARGET),
             target("  same, from CPU time", ratio(bare_batch_cpu, batch_cpu), ">=",
                    BATCH_TARGET)]
+
+
+def best(fn, repeat: int):
+    """``(seconds, result)``: the least wall time of ``repeat`` calls of ``fn`` (at least one)
+    and the last call's result."""
+    least, out = math.inf, None
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        out = fn()
+        least = min(least, time.perf_counter() - t0)
+    return least, out
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process (all threads)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime

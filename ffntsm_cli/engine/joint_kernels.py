@@ -43,6 +43,7 @@ from ffntsm_cli.engine.multi_joint import (
     JointSimulationError,
     JointTrajectory,
     _references,
+    checked_call,
     simulate_joints,
 )
 from ffntsm_cli.engine.options import SimulationOptions
@@ -55,7 +56,6 @@ from ffntsm_cli.engine.steps import (
     OK,
     SUMMARY_STATE,
     fault_reason,
-    scheme_code,
 )
 from ffntsm_cli.engine.workers import run_chunks, threads
 from ffntsm_cli.model import jit
@@ -371,16 +371,7 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
         Options or shapes this engine does not take, or ``engine: kernel`` (or a summary)
         when no kernel can be built.
     """
-    n = plant.dof
-    if vlaw.dof != n or len(references) != n:
-        raise FfntsmError(f"{n} joints ({', '.join(plant.joints)}): the controller has "
-                          f"{vlaw.dof} and the reference {len(references)}")
-    x0 = np.atleast_2d(np.asarray(x0, dtype=float))
-    if x0.shape[1] != 2 * n:
-        raise FfntsmError(f"x0 must have shape (N, {2 * n}), got {x0.shape}")
-    if options.method not in ("rk4", "euler") or options.control_update != "sampled":
-        raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled")
-    scheme = scheme_code(options.method, options.control_update)
+    n, x0, scheme = checked_call(plant, vlaw, references, x0, options)
     steps, dt = options.steps, options.dt
     module, note = None, "engine: numpy requested"
     if options.engine != "numpy":

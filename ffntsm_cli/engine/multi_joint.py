@@ -114,6 +114,30 @@ def _zero(t, q, dq):
     return np.zeros_like(q)
 
 
+def checked_call(plant, vlaw: VectorLaw, references, x0, options: SimulationOptions):
+    """``(n, x0, scheme)`` of an n-joint run: the number of joints, the initial states as an
+    ``(N, 2n)`` array and the scheme's code, after checking that the controller, the
+    references and ``x0`` have ``n`` joints and that the options are ones the n-joint engines
+    (numpy and compiled) take.
+
+    Raises
+    ------
+    FfntsmError
+        Naming the mismatch.
+    """
+    n = plant.dof
+    if vlaw.dof != n or len(references) != n:
+        raise FfntsmError(f"{n} joints ({', '.join(plant.joints)}): the controller has "
+                          f"{vlaw.dof} and the reference {len(references)}")
+    x0 = np.atleast_2d(np.asarray(x0, dtype=float))
+    if x0.shape[1] != 2 * n:
+        raise FfntsmError(f"x0 must have shape (N, {2 * n}), got {x0.shape}")
+    if options.method not in ("rk4", "euler") or options.control_update != "sampled":
+        raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled")
+    scheme = scheme_code(options.method, options.control_update)
+    return n, x0, scheme
+
+
 def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationOptions,
                     disturbance=None) -> JointTrajectory:
     """Integrate the n-joint closed loop from a batch of initial states.
@@ -147,16 +171,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     FfntsmError
         Options or shapes this engine does not take.
     """
-    n = plant.dof
-    if vlaw.dof != n or len(references) != n:
-        raise FfntsmError(f"{n} joints ({', '.join(plant.joints)}): the controller has "
-                          f"{vlaw.dof} and the reference {len(references)}")
-    x0 = np.atleast_2d(np.asarray(x0, dtype=float))
-    if x0.shape[1] != 2 * n:
-        raise FfntsmError(f"x0 must have shape (N, {2 * n}), got {x0.shape}")
-    if options.method not in ("rk4", "euler") or options.control_update != "sampled":
-        raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled")
-    scheme = scheme_code(options.method, options.control_update)
+    n, x0, scheme = checked_call(plant, vlaw, references, x0, options)
     dist = _zero if disturbance is None else disturbance
     dt, steps = options.dt, options.steps
     r, dr, ddr = _references(references, steps, dt)
