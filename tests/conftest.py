@@ -67,9 +67,12 @@ def no_process_left_behind():
             f"  {pid}: {cmd[:200]}" for pid, cmd in sorted(left.items())), pytrace=False)
 
 
+@pytest.hookimpl(trylast=True)
 def pytest_sessionfinish(session, exitstatus):
     """Every fixture is torn down: no descendant but multiprocessing's resource tracker may
-    remain; the others are killed and fail the run."""
+    remain; the others are killed and fail the run. Under pytest-xdist this runs in each worker
+    (for what its tests started) and in the controller after xdist has shut the workers down
+    (``trylast``: xdist's own hook ends them first)."""
     left = _leftovers(set())
     if left:
         kill_all(left)

@@ -99,9 +99,9 @@ from {law_module} import {law_name} as _law
 from {terms_module} import {terms_name} as _terms
 from {valid_module} import {valid_name} as _valid
 {model_import}
-law = njit(error_model="numpy")(_law)
-terms = njit(error_model="numpy")(_terms)
-valid = njit(error_model="numpy")(_valid)
+law = njit(error_model="numpy", no_cpython_wrapper=True)(_law)
+terms = njit(error_model="numpy", no_cpython_wrapper=True)(_terms)
+valid = njit(error_model="numpy", no_cpython_wrapper=True)(_valid)
 {model_terms}
 first_order = {first_order}
 NP, NQ, NZ = {sizes}
@@ -112,7 +112,7 @@ mismatch = {mismatch}
 realistic = {realistic}
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", no_cpython_wrapper=True)
 def dist(t, x1, x2, _w):
 {unpack}    return float({dist})
 '''
@@ -140,7 +140,7 @@ def specialized_source() -> tuple[str, list[tuple[str, str]]]:
         fdef = tree.body[0]
         fdef.args.args = [a for a in fdef.args.args if a.arg not in CALLABLES + CONSTANTS]
         deco = ('njit(cache=True, nogil=True, error_model="numpy")' if name == "drive"
-                else 'njit(error_model="numpy")')
+                else 'njit(error_model="numpy", no_cpython_wrapper=True)')
         fdef.decorator_list = [ast.parse(deco, mode="eval").body]
         for node in ast.walk(fdef):
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and (
@@ -221,7 +221,7 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
     if model is not None:
         (mm, mn), nm = names[3], int(model[1])
         model_import = f"from {mm} import {mn} as _mterms\n"
-        model_terms = 'mterms = njit(error_model="numpy")(_mterms)'
+        model_terms = 'mterms = njit(error_model="numpy", no_cpython_wrapper=True)(_mterms)'
     body, needed = specialized_source()
     imports = "\n".join(f"from {m} import {n}" for m, n in needed)
     src = _HEADER.format(law=f"{lm}.{ln}", terms=f"{tm}.{tn}", dist=dist, law_module=lm,
