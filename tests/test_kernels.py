@@ -358,6 +358,30 @@ def test_warm_process_loads_the_kernel_from_the_cache(tmp_path):
     assert runs[1] == ["1", "0", "False"]  # loaded; neither imported scipy.linalg (no BLAS)
 
 
+def test_two_processes_that_need_one_kernel_compile_it_once(tmp_path):
+    """Two processes started together on an empty cache (the workers of a sweep, say): the
+    lock of ffntsm_cli.model.cache.building makes one compile while the other waits and loads
+    what it wrote, so numba misses its cache once in all (without the lock both compile: two
+    misses, and the same numbers)."""
+    code = ("from ffntsm_cli.engine.simulate import simulate, SimulationOptions;"
+            "from tests.test_kernels import PEND, SIN_REF, DIST, controller;"
+            "tr = simulate(PEND, controller('proposed'), SIN_REF, DIST, [1.0, 0.5],"
+            " SimulationOptions(dt=1e-3, t_final=5.0, engine='kernel'));"
+            "from ffntsm_cli.engine import kernels;"
+            "s = next(iter(kernels._LOADED.values())).drive.stats;"
+            "print(sum(s.cache_misses.values()), repr(float(tr.x1.ravel()[-1])))")
+    env = {**os.environ, kernels.CACHE_ENV: str(tmp_path)}
+    root = os.path.dirname(os.path.dirname(__file__))
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, cwd=root, text=True,
+                              stdout=subprocess.PIPE) for _ in range(2)]
+    outs = [p.communicate(timeout=900)[0].split() for p in procs]
+    assert [p.returncode for p in procs] == [0, 0]
+    assert sorted(int(o[0]) for o in outs) == [0, 1]
+    assert outs[0][1] == outs[1][1]  # the same machine code: the same final state
+    assert sorted(p.name for p in (tmp_path / "__pycache__").glob("*.lock")) == [
+        next(tmp_path.glob("ffntsm_kernel_*.py")).stem + ".lock"]
+
+
 def test_numba_finds_blas_when_a_function_first_needs_it():
     """jit.defer_blas_probe: the array math is loaded without scipy.linalg, with BLAS chosen
     for np.dot as numba's own check would (scipy is installed), and numba's BLAS and LAPACK

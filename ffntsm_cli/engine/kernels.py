@@ -26,6 +26,11 @@ gain never recompiles (their number does: it is part of the module). A cold comp
 few seconds per combination; a cached one loads in tens of milliseconds (plus about 0.5 s,
 once per process, for numba itself).
 
+Processes that need the same kernel at once (a sweep's workers, two runs started together)
+compile it once: :func:`load_source` holds the kernel's lock
+(:func:`ffntsm_cli.model.cache.building`) while it builds or loads it, so the others wait and
+then load it from the cache.
+
 Threads: :func:`execute` splits the batch into chunks and runs them on a thread pool (the
 kernel releases the GIL); the calling thread polls for progress and Ctrl-C (a flag the kernel
 reads before each trajectory and every 4096 steps), so a long run stays interruptible. A
@@ -303,7 +308,8 @@ def load_source(name: str, src: str, warm, key=None):
             return None, _FAILED[key]
         base = cache_dir()  # checked on every use; an unsafe cache stops the run here
         try:
-            module, note = _build(base, name, src, warm)
+            with cache.building(base, name):  # another process building it: wait, then load
+                module, note = _build(base, name, src, warm)
         except cache.CacheError:
             raise
         except Exception as exc:  # numba's typing and lowering errors have no common base
@@ -352,7 +358,7 @@ def _build(base: Path, name: str, src: str, warm):
 def _in_memory(base: Path, name: str, src: str, warm, exc: OSError):
     """``(module, note)``: the kernel compiled from ``src`` without touching the disk (numba's
     cache off), after ``exc`` showed that the cache cannot be written."""
-    for f in _numba_files(base, name):
+    for f in (*_numba_files(base, name), base / "__pycache__" / f"{name}.lock"):
         f.unlink(missing_ok=True)
     src = src.replace("njit(cache=True,", "njit(cache=False,")
     filename = f"<ffntsm kernel {name}>"

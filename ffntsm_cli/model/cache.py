@@ -19,6 +19,7 @@ user could have written is never loaded, and ffntsm never quietly runs without i
 
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
 import tempfile
@@ -184,3 +185,34 @@ def _mtime(path: Path) -> float:
         return path.stat().st_mtime
     except OSError:
         return float("inf")  # gone already, or unreadable: not ours to remove
+
+
+@contextlib.contextmanager
+def building(base: Path, name: str):
+    """Hold an exclusive lock on the kernel ``name`` of the cache ``base`` while it is compiled
+    or loaded, so that processes that need the same kernel at the same time (the workers of a
+    sweep, two runs started together) compile it once: the others wait here, then load what
+    the first wrote.
+
+    The lock is ``flock`` on ``__pycache__/<name>.lock`` (mode 0600; pruned with the kernel's
+    other files). Without ``fcntl`` (Windows), or when the lock file cannot be created (a full
+    disk, a read-only cache), nothing is locked: the kernel is then built as before, at worst
+    twice.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    path = Path(base) / "__pycache__" / f"{name}.lock"
+    try:
+        check_entry(path)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
+    except OSError:
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
