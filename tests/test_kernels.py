@@ -340,15 +340,18 @@ def test_generated_module_binds_the_plugins_as_globals():
     assert all(mod.startswith("ffntsm_cli.") for mod, _ in needed)
 
 
+#: A new process's run of the pendulum on the compiled engine; ``s``: the kernel's numba
+#: statistics (cache hits and misses) after it.
+_KERNEL_RUN = ("from ffntsm_cli.engine.simulate import simulate, SimulationOptions;"
+               "from tests.test_kernels import PEND, SIN_REF, DIST, controller;"
+               "tr = simulate(PEND, controller('proposed'), SIN_REF, DIST, [1.0, 0.5],"
+               " SimulationOptions(dt=1e-3, t_final=5.0, engine='kernel'));"
+               "import sys; from ffntsm_cli.engine import kernels;"
+               "s = next(iter(kernels._LOADED.values())).drive.stats;")
+
+
 def test_warm_process_loads_the_kernel_from_the_cache(tmp_path):
-    code = ("from ffntsm_cli.engine.simulate import simulate, SimulationOptions;"
-            "from tests.test_kernels import PEND, SIN_REF, DIST, controller;"
-            "tr = simulate(PEND, controller('proposed'), SIN_REF, DIST, [1.0, 0.5],"
-            " SimulationOptions(dt=1e-3, t_final=5.0, engine='kernel'));"
-            "import sys; from ffntsm_cli.engine import kernels;"
-            "m = next(iter(kernels._LOADED.values()));"
-            "s = m.drive.stats;"
-            "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()),"
+    code = (_KERNEL_RUN + "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()),"
             " 'scipy.linalg' in sys.modules)")
     env = {**os.environ, kernels.CACHE_ENV: str(tmp_path)}
     root = os.path.dirname(os.path.dirname(__file__))
@@ -363,13 +366,7 @@ def test_two_processes_that_need_one_kernel_compile_it_once(tmp_path):
     lock of ffntsm_cli.model.cache.building makes one compile while the other waits and loads
     what it wrote, so numba misses its cache once in all (without the lock both compile: two
     misses, and the same numbers)."""
-    code = ("from ffntsm_cli.engine.simulate import simulate, SimulationOptions;"
-            "from tests.test_kernels import PEND, SIN_REF, DIST, controller;"
-            "tr = simulate(PEND, controller('proposed'), SIN_REF, DIST, [1.0, 0.5],"
-            " SimulationOptions(dt=1e-3, t_final=5.0, engine='kernel'));"
-            "from ffntsm_cli.engine import kernels;"
-            "s = next(iter(kernels._LOADED.values())).drive.stats;"
-            "print(sum(s.cache_misses.values()), repr(float(tr.x1.ravel()[-1])))")
+    code = (_KERNEL_RUN + "print(sum(s.cache_misses.values()), repr(float(tr.x1.ravel()[-1])))")
     env = {**os.environ, kernels.CACHE_ENV: str(tmp_path)}
     root = os.path.dirname(os.path.dirname(__file__))
     procs = [subprocess.Popen([sys.executable, "-c", code], env=env, cwd=root, text=True,
