@@ -33,6 +33,11 @@ def _installed():
     return entry_points()
 
 
+#: The entry points of the installed distributions, scanned once per process: what
+#: :func:`plugins` loads from (the run's manifest records the same, ffntsm_cli.report.provenance).
+installed_entry_points = _installed
+
+
 @cache
 def plugins(group: str) -> dict[str, type]:
     """All plugins of an entry-point group, by name, sorted.

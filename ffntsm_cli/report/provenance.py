@@ -11,8 +11,10 @@ import functools
 import os
 import platform
 import subprocess
-from importlib.metadata import PackageNotFoundError, entry_points, version
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+
+from ffntsm_cli.model.registry import installed_entry_points
 
 #: What a SHA field says when the file is in no git checkout (or git is not installed).
 NOT_IN_GIT = "not in a git repository"
@@ -55,15 +57,24 @@ def _git(cwd: Path, *args: str) -> str | None:
 
 
 def plugin_distributions() -> dict[str, dict[str, dict[str, str]]]:
-    """Every installed plugin's distribution and version, by entry-point group and name.
+    """Every installed plugin's distribution and version, by entry-point group and name: those
+    of the registry's one scan of the installed distributions
+    (:func:`ffntsm_cli.model.registry.installed_entry_points`, made once per process), which
+    are the plugins a run can load; read once per process (a new dict each call).
 
     Returns
     -------
     dict
         ``{group: {name: {"distribution": ..., "version": ..., "object": "module:Class"}}}``.
     """
-    out, names = {}, {}
-    installed = entry_points()  # one scan of the installed distributions for every group
+    return {group: {name: dict(entry) for name, entry in found}
+            for group, found in _plugin_distributions()}
+
+
+@functools.cache
+def _plugin_distributions() -> tuple:
+    out, names = [], {}
+    installed = installed_entry_points()
     for group in PLUGIN_GROUPS:
         found = {}
         for ep in installed.select(group=group):
@@ -75,9 +86,10 @@ def plugin_distributions() -> dict[str, dict[str, dict[str, str]]]:
                     meta = dist.metadata
                     names[id(dist)] = (dist, (meta["Name"], meta["Version"]))
                 name = names[id(dist)][1]
-            found[ep.name] = {"distribution": name[0], "version": name[1], "object": ep.value}
-        out[group] = dict(sorted(found.items()))
-    return out
+            found[ep.name] = (("distribution", name[0]), ("version", name[1]),
+                              ("object", ep.value))
+        out.append((group, tuple(sorted(found.items()))))
+    return tuple(out)
 
 
 @functools.cache
