@@ -91,8 +91,8 @@ metrics:
   mode: first_entry
 output:
   directory: results
-# The four steps, from small to large, as a sweep once `ffntsm sweep` takes n joints (not yet:
-# the n-joint schema refuses sweep:); until then one step at a time with --set:
+# The four steps, from small to large, as a sweep: uncomment and run `ffntsm sweep` (with the
+# section, `ffntsm run` refuses the file); or one step at a time with --set:
 #   ffntsm run configs/quadrotor_attitude.yaml --set initial_state.x1=[1.2,1.2,3.0]
 # sweep:                   # ffntsm sweep: the four steps, paired axis by axis
 #   mode: zip

@@ -253,18 +253,6 @@ def test_bound_of_an_arm_config_is_per_joint_and_the_largest_overall(arm_run):
     assert float(row["t_max"]) == entries["proposed all"]["t_max"]
 
 
-def test_a_sweep_of_an_arm_config_is_refused_in_one_line(tmp_path):
-    cfg = tmp_path / "arm.yaml"
-    cfg.write_text(yaml.safe_dump(ARM))
-    res = CliRunner().invoke(app, ["sweep", str(cfg), "--over", "controllers.0.k=[1, 2]",
-                                   "--out", str(tmp_path / "sw")])
-    assert res.exit_code == 1
-    assert "Traceback" not in res.stderr
-    assert res.stderr.startswith(f"error: {cfg}: sweeps of plants of n > 1 joints are not "
-                                 "supported yet")
-    assert not (tmp_path / "sw").exists()
-
-
 def test_the_python_api_says_it_does_not_take_n_joints_yet():
     import ffntsm_cli
     from ffntsm_cli.model.errors import FfntsmError

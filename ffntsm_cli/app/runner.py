@@ -212,12 +212,12 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
     """
     experiment, data = load_experiment(config, list(overrides))
     config_name = "<dict>" if isinstance(config, Mapping) else str(config)
-    if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
-        return _run_joint(experiment, config, overrides, out, force, progress, write)
     if experiment.sweep is not None:
         raise FfntsmError(f"{config}: this experiment has a sweep: section; run it with "
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
                           "config once)")
+    if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
+        return _run_joint(experiment, config, overrides, out, force, progress, write)
     run_dir = run_dir_for(experiment, out) if write else None
     if write:
         check_run_dir(run_dir, force)

@@ -39,6 +39,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from ffntsm_cli.app import joint_sweep
 from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the sweep's too)
     MAX_CHUNK,
     TASK_STEPS,
@@ -47,10 +48,12 @@ from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the s
     signals_of,
 )
 from ffntsm_cli.app.cases import nominal_model
+from ffntsm_cli.app.joint_runner import joint_columns
 from ffntsm_cli.app.metric_rows import metric_columns
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.app.sweep_points import Group, load_sweep, parse_over, prepare
 from ffntsm_cli.config import resolved_yaml, validate_data
+from ffntsm_cli.config.joint_models import is_joint_document, is_joint_experiment
 from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.models import SweepConfig
 from ffntsm_cli.config.sweep_grammar import Axis, axes_of, expand
@@ -64,8 +67,15 @@ def _run_key(experiment, j: int, x0) -> str:
     parts = experiment.model_dump(mode="json", by_alias=True, include={
         "plant", "model", "parameters", "reference", "disturbance", "simulation", "control",
         "actuator", "sensor", "metrics"})
-    parts["controller"] = experiment.controllers[j].model_dump(mode="json", by_alias=True)
+    ctrl = experiment.controllers[j]  # on n joints: the resolved entry, a dict
+    parts["controller"] = ctrl if isinstance(ctrl, dict) else ctrl.model_dump(
+        mode="json", by_alias=True)
     return json.dumps([parts, x0], sort_keys=True)
+
+
+def controller_labels(experiment) -> list[str]:
+    """The controllers' labels, in order (on n joints the entries are resolved dicts)."""
+    return [c["label"] if isinstance(c, dict) else c.label for c in experiment.controllers]
 
 
 def plan(groups: list[Group], chunk_size: int | None = None):
@@ -110,6 +120,8 @@ def run_task(task: dict) -> list[dict]:
         One metrics row (the columns of metrics.csv, plain floats and strings) per initial
         state; a failed trajectory has status ``failed`` and the error text.
     """
+    if is_joint_document(task["doc"]):  # a plant of n > 1 joints
+        return joint_sweep.task_rows(task)
     experiment = validate_data(task["doc"], Source("sweep task", {}, {}))
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
@@ -307,7 +319,9 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     if own:
         ex.close()
     simulated = time.perf_counter()
-    columns = ["point", *(a.key for a in axes), *metric_columns(experiment.metrics)]
+    metrics = (joint_columns(experiment.joints) if is_joint_experiment(experiment)
+               else metric_columns(experiment.metrics))
+    columns = ["point", *(a.key for a in axes), *metrics]
     table = []
     for k, values in enumerate(points):
         head = {"point": k, **{a.key: v for a, v in zip(axes, values, strict=True)}}
@@ -316,7 +330,7 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
             "points": len(points), "rows": len(table), "axes": [a.key for a in axes],
             "over": list(over), "groups": len(groups), "tasks": len(tasks),
             **ex.describe()}
-    labels = [c.label for c in experiment.controllers]
+    labels = controller_labels(experiment)
     with staged_dir(run_dir, force) as tmp:
         write_csv(tmp / "sweep.csv", columns, table)
         resolved = experiment.model_copy(update={"sweep": spec})

@@ -5,7 +5,8 @@ replaced field by field from the command line); :func:`prepare` applies each poi
 document with :func:`~ffntsm_cli.config.loader.apply_override` and validates it like
 ``ffntsm run --set``, every point before anything runs. Points that differ only in
 ``initial_state`` form one :class:`Group`: the first is validated in full, the others by their
-initial state alone. :mod:`ffntsm_cli.app.sweep` plans and runs the groups.
+initial state alone. :mod:`ffntsm_cli.app.sweep` plans and runs the groups; on plants of
+n > 1 joints, :mod:`ffntsm_cli.app.joint_sweep` fits the paths and checks the states.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from ffntsm_cli.app import joint_sweep
 from ffntsm_cli.config import load_experiment, validate_data
-from ffntsm_cli.config.joint_models import is_joint_experiment
+from ffntsm_cli.config.joint_models import is_joint_document, is_joint_experiment
 from ffntsm_cli.config.loader import (
     Source,
     apply_override,
@@ -85,11 +87,7 @@ def load_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=N
         For an invalid file, override or spec, or nothing to sweep.
     """
     experiment, data = load_experiment(config, list(overrides))
-    if is_joint_experiment(experiment):
-        raise ConfigError(f"{config}: sweeps of plants of n > 1 joints are not supported yet "
-                          f"({experiment.plant.type}: {', '.join(experiment.joints)}); run one "
-                          "point at a time with ffntsm run --set PATH=VALUE (docs/multi_joint.md)")
-    if experiment.cases:
+    if not is_joint_experiment(experiment) and experiment.cases:
         raise ConfigError(f"{config}: a sweep does not combine with cases: sweep the plant "
                           "fields instead (e.g. --over 'plant.m=[0.1, 0.2]')")
     given = {"mode": mode, "samples": samples, "seed": seed, "metric": metric, "plot": plot}
@@ -153,8 +151,8 @@ class Group:
         Its document (the base with the point's values applied, no ``sweep``).
     points : list of int
         The point indices.
-    x0 : list of (float, float)
-        Their initial states.
+    x0 : list of tuple
+        Their initial states: ``(x1, x2)``, or on n joints ``(q_1..q_n, q'_1..q'_n)``.
     """
 
     experiment: BaseModel
@@ -216,7 +214,11 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str,
     """
     base = copy.deepcopy(data)
     base.pop("sweep", None)
-    hold_model(base, axes)
+    joint = is_joint_document(base)  # n > 1 joints: the law knows the plant (no model yet)
+    if joint:
+        axes = joint_sweep.fit_axes(base, axes, name)
+    else:
+        hold_model(base, axes)
     ic = [i for i, a in enumerate(axes) if a.initial]
     par = [i for i, a in enumerate(axes) if not a.initial]
     ic_axes = [axes[i] for i in ic]
@@ -242,10 +244,11 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str,
                 exp = validate_data(doc, PointSource(name, k, _items(axes, values)))
                 group = groups[key] = Group(exp, doc)
                 plants[key] = registry.create(registry.PLANTS, exp.plant)
-                x0 = (exp.initial_state.x1, exp.initial_state.x2)
+                x0 = joint_sweep.first_state(exp) if joint else (exp.initial_state.x1,
+                                                                 exp.initial_state.x2)
             else:
                 x0 = _initial_state(group, plants[key], ic_axes, [values[i] for i in ic],
-                                    PointSource(name, k, _items(axes, values)))
+                                    PointSource(name, k, _items(axes, values)), joint)
         except ConfigError as exc:
             bad += 1
             first_error = first_error or exc
@@ -268,9 +271,11 @@ def hold_model(doc: dict, axes) -> None:
         doc["model"] = copy.deepcopy(doc["plant"])
 
 
-def _initial_state(group: Group, plant, axes, values, source) -> tuple[float, float]:
+def _initial_state(group: Group, plant, axes, values, source, joint=False) -> tuple:
     state = {"initial_state": copy.deepcopy(group.doc.get("initial_state"))}
     _apply(state, axes, values)
+    if joint:
+        return joint_sweep.group_state(group, plant, state["initial_state"], source)
     try:
         s = InitialState.model_validate(state["initial_state"])
         ok = plant.validate_initial_state(s.x1, s.x2) is None

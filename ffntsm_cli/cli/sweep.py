@@ -31,8 +31,10 @@ def summary_table(result) -> Table:
                         f"({result.run_dir}/sweep.csv)")
     for head in ("label", "ok", "failed", "min", "median", "max", "point of min"):
         table.add_column(head, justify="left" if head == "label" else "right")
-    for ctrl in result.experiment.controllers:
-        rows = [r for r in result.rows if r["label"] == ctrl.label]
+    from ffntsm_cli.app.sweep import controller_labels
+
+    for label in controller_labels(result.experiment):
+        rows = [r for r in result.rows if r["label"] == label]
         vals = [(r[metric], r) for r in rows
                 if r["status"] == "ok" and isinstance(r[metric], float)
                 and math.isfinite(r[metric])]
@@ -45,7 +47,7 @@ def summary_table(result) -> Table:
                      f"{best['point']} ({where})"]
         else:
             cells = ["—"] * 4
-        table.add_row(ctrl.label, str(ok), str(len(rows) - ok), *cells)
+        table.add_row(label, str(ok), str(len(rows) - ok), *cells)
     return table
 
 
@@ -156,7 +158,9 @@ def _dry_run(config, overrides, over, *, mode, samples, seed, metric, plot, out_
                       _num(column[-1]) if column else "—")
     out.print(table)
     seed_text = f", seed {sp.spec.seed}" if sp.spec.mode == "random" else ""
-    labels = ", ".join(c.label for c in sp.experiment.controllers)
+    from ffntsm_cli.app.sweep import controller_labels
+
+    labels = ", ".join(controller_labels(sp.experiment))
     out.print(f"{len(sp.points)} point(s){seed_text} x {len(sp.experiment.controllers)} "
               f"controller(s) ({labels}) in {len(sp.groups)} group(s), {len(sp.tasks)} "
               f"task(s); every point is valid; it would write {sp.run_dir}/sweep.csv",

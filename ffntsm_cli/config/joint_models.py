@@ -11,14 +11,15 @@ joint (:func:`resolve_controller`). The sections that the n-joint runner does no
 
 from __future__ import annotations
 
+import copy
 from functools import cache
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_serializer, model_validator
 
 from ffntsm_cli.config.checks import _sampling_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
-from ffntsm_cli.config.models import MetricsConfig, OutputConfig, SimulationConfig
+from ffntsm_cli.config.models import MetricsConfig, OutputConfig, SimulationConfig, SweepConfig
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import ExpressionError
 from ffntsm_cli.model.joint_signals import check_joint_disturbance
@@ -26,7 +27,7 @@ from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "evidence", "sweep",
+UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "evidence",
                "uncertainty")
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
@@ -133,6 +134,15 @@ def _state_problems(data: dict, joints, plant: str) -> list:
         out[key] = items
     data["initial_state"] = out if not problems else state
     return problems
+
+
+def joint_state(state, joints, plant: str) -> tuple[list, list] | None:
+    """An ``initial_state`` value (lists, or a map by joint name) as ``(x1, x2)``, one entry
+    per joint, or None when it is not of that shape (its values are not checked)."""
+    data = {"initial_state": copy.deepcopy(state)}
+    if _state_problems(data, joints, plant):
+        return None
+    return data["initial_state"]["x1"], data["initial_state"]["x2"]
 
 
 def resolve_controller(entry: dict, index: int, joints) -> tuple[dict | None, list]:
@@ -294,6 +304,14 @@ def joint_experiment_model():
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
         metrics: JointMetricsConfig = Field(default_factory=JointMetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
+        sweep: SweepConfig | None = None
+
+        @model_serializer(mode="wrap")
+        def _without_absent_sweep(self, handler):
+            data = handler(self)
+            if self.sweep is None:  # configs without a sweep resolve exactly as before
+                data.pop("sweep", None)
+            return data
 
         @model_validator(mode="before")
         @classmethod

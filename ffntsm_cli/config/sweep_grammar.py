@@ -14,6 +14,7 @@ from __future__ import annotations
 import ast
 import itertools
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,14 +74,16 @@ class Axis:
 
 
 def parse_path(key: str) -> tuple:
-    """``controllers.0.alpha1`` -> ``("controllers", 0, "alpha1")``.
+    """``controllers.0.alpha1`` -> ``("controllers", 0, "alpha1")``; an index may also be
+    written in brackets, as the error lines print paths (``controllers[0].alpha1[1]`` is
+    ``controllers.0.alpha1.1``).
 
     Raises
     ------
     ValueError
         For an empty path or an empty part.
     """
-    parts = str(key).strip().split(".")
+    parts = re.sub(r"\[\s*(\d+)\s*\]", r".\1", str(key).strip()).split(".")
     if not str(key).strip() or any(not p.strip() for p in parts):
         raise ValueError("empty field path (expected a dot path such as controllers.0.alpha1)")
     path = tuple(int(p) if p.strip().isdigit() else p.strip() for p in parts)
