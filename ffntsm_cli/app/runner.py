@@ -297,9 +297,21 @@ def _run_joint(experiment, config, overrides, out, force, progress, write) -> Ru
         check_run_dir(run_dir, force)
     start = time.perf_counter()
     built, trajs, failures, timings, rows = execute_joint(experiment, progress)
+    evidence = None
+    if experiment.evidence is not None:  # app/joint_evidence.py: the fixed-step sample
+        from ffntsm_cli.app.joint_evidence import collect
+
+        begun = time.perf_counter()
+        evidence = collect(experiment, built, progress)
+        timings["evidence"] = round(time.perf_counter() - begun, 3)
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_joint_outputs(tmp, experiment, built, trajs, rows)
+            if evidence is not None:
+                from ffntsm_cli.report.joint_evidence import write_joint_evidence
+
+                r, _, redrawn, controllers, table = evidence
+                write_joint_evidence(tmp, experiment, r, redrawn, controllers, table)
             timings["total"] = round(time.perf_counter() - start, 3)
             write_manifest(tmp / "manifest.json", config=str(config),
                            overrides=list(overrides), timings=timings,

@@ -19,7 +19,13 @@ from pydantic import Field, ValidationError, model_serializer, model_validator
 
 from ffntsm_cli.config.checks import _sampling_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
-from ffntsm_cli.config.models import MetricsConfig, OutputConfig, SimulationConfig, SweepConfig
+from ffntsm_cli.config.models import (
+    EvidenceConfig,
+    MetricsConfig,
+    OutputConfig,
+    SimulationConfig,
+    SweepConfig,
+)
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import ExpressionError
 from ffntsm_cli.model.joint_signals import check_joint_disturbance
@@ -27,8 +33,7 @@ from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "evidence",
-               "uncertainty")
+UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "uncertainty")
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -304,13 +309,15 @@ def joint_experiment_model():
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
         metrics: JointMetricsConfig = Field(default_factory=JointMetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
+        evidence: EvidenceConfig | None = None
         sweep: SweepConfig | None = None
 
         @model_serializer(mode="wrap")
-        def _without_absent_sweep(self, handler):
+        def _without_absent_sections(self, handler):
             data = handler(self)
-            if self.sweep is None:  # configs without a sweep resolve exactly as before
-                data.pop("sweep", None)
+            for name in ("evidence", "sweep"):  # configs without them resolve as before
+                if getattr(self, name) is None:
+                    data.pop(name, None)
             return data
 
         @model_validator(mode="before")

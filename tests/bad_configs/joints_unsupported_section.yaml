@@ -6,5 +6,5 @@ controllers:
   - type: proposed
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-evidence: {n: 10}
-# expect: error: tests/bad_configs/joints_unsupported_section.yaml:9:11 evidence: not supported for plants of n > 1 joints yet (two_link_arm has 2: q1, q2)
+paper: simulation1
+# expect: error: tests/bad_configs/joints_unsupported_section.yaml:9:8 paper = 'simulation1': not supported for plants of n > 1 joints yet (two_link_arm has 2: q1, q2)
