@@ -159,3 +159,14 @@ def test_a_bad_sweep_path_is_one_line(arm_file, tmp_path, over, says):
 def test_bracket_indices_are_dot_indices():
     assert parse_path("controllers[0].alpha1[1]") == ("controllers", 0, "alpha1", 1)
     assert parse_path("controllers.0.alpha1.1") == ("controllers", 0, "alpha1", 1)
+
+
+def test_index_paths_reach_a_document_written_by_joint_name(tmp_path):
+    doc = {**ARM, "initial_state": {"q1": {"x1": 1.0, "x2": 0.5}, "q2": {"x1": -0.5, "x2": 0.0}}}
+    doc["controllers"] = [{**ARM["controllers"][0], "alpha1": {"q1": 1, "q2": 2}},
+                          ARM["controllers"][1]]
+    cfg = tmp_path / "maps.yaml"
+    cfg.write_text(yaml.safe_dump(doc))
+    sp = plan_sweep(cfg, over=["initial_state.x1.1=[0.1, 0.2]", "controllers.0.alpha1.1=[3]"])
+    assert [g.x0 for g in sp.groups] == [[(1.0, 0.1, 0.5, 0.0), (1.0, 0.2, 0.5, 0.0)]]
+    assert sp.groups[0].experiment.controllers[0]["alpha1"] == [1.0, 3.0]

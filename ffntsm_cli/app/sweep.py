@@ -22,6 +22,11 @@ equal-length axes side by side; ``random``: ``samples`` draws from
    writes ``sweep.csv``, ``sweep.resolved.yaml``, ``manifest.json`` and
    ``figures/sweep_<metric>.png`` into an atomically renamed run directory.
 
+On a plant of n > 1 joints the points and tasks are the same; :mod:`ffntsm_cli.app.joint_sweep`
+fits the paths to per-joint entries, checks the initial states and runs each task on the
+compiled n-joint engine, its rows those of the n-joint ``metrics.csv`` (from each trajectory's
+record, in chunks).
+
 Rows are sorted by point, then by controller order, and floats are written as ``repr``, so a
 sweep's ``sweep.csv`` does not depend on the executor, the number of workers or the order in
 which the tasks finish.
