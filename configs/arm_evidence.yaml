@@ -17,9 +17,10 @@
 # gains stay moderate, hence r <= 3 (rad, rad/s) here, not the 1e6 of the one-joint evidence
 # (configs/fixed_time_evidence.yaml, adaptive).
 #
-# n = 1000 states here (the committed results); the issue's 10^4 with
+# n = 1000 states here (the committed results: 82 s at a load average of 8 on 2 cores); the
+# issue's 10^4 with
 #   ffntsm run configs/arm_evidence.yaml --set evidence.n=10000 --out /tmp/arm_evidence_1e4
-# (about ten times the time; README, issue 13, gives both as measured).
+# (ten times the work: 1007 s at a load average of 8-10; README, issue 13).
 name: arm_evidence
 description: >
   Two-link arm (uniform rods, 1 kg and 1 m each, g = 9.8) regulated to q = 0 under
