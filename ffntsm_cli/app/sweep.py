@@ -44,7 +44,6 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from ffntsm_cli.app import joint_sweep
 from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the sweep's too)
     MAX_CHUNK,
     TASK_STEPS,
@@ -53,7 +52,6 @@ from ffntsm_cli.app.batches import (  # noqa: F401 (MAX_CHUNK, TASK_STEPS: the s
     signals_of,
 )
 from ffntsm_cli.app.cases import nominal_model
-from ffntsm_cli.app.joint_runner import joint_columns
 from ffntsm_cli.app.metric_rows import metric_columns
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.app.sweep_points import Group, load_sweep, parse_over, prepare
@@ -126,7 +124,9 @@ def run_task(task: dict) -> list[dict]:
         state; a failed trajectory has status ``failed`` and the error text.
     """
     if is_joint_document(task["doc"]):  # a plant of n > 1 joints
-        return joint_sweep.task_rows(task)
+        from ffntsm_cli.app.joint_sweep import task_rows
+
+        return task_rows(task)
     experiment = validate_data(task["doc"], Source("sweep task", {}, {}))
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
@@ -324,8 +324,12 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     if own:
         ex.close()
     simulated = time.perf_counter()
-    metrics = (joint_columns(experiment.joints) if is_joint_experiment(experiment)
-               else metric_columns(experiment.metrics))
+    if is_joint_experiment(experiment):
+        from ffntsm_cli.app.joint_runner import joint_columns
+
+        metrics = joint_columns(experiment.joints)
+    else:
+        metrics = metric_columns(experiment.metrics)
     columns = ["point", *(a.key for a in axes), *metrics]
     table = []
     for k, values in enumerate(points):

@@ -18,7 +18,6 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from ffntsm_cli.app import joint_sweep
 from ffntsm_cli.config import load_experiment, validate_data
 from ffntsm_cli.config.joint_models import is_joint_document, is_joint_experiment
 from ffntsm_cli.config.loader import (
@@ -216,6 +215,8 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str,
     base.pop("sweep", None)
     joint = is_joint_document(base)  # n > 1 joints: the law knows the plant (no model yet)
     if joint:
+        from ffntsm_cli.app import joint_sweep  # (imported here: one joint does without it)
+
         axes = joint_sweep.fit_axes(base, axes, name)
     else:
         hold_model(base, axes)
@@ -244,8 +245,8 @@ def prepare(data: dict, axes: list[Axis], points: list[tuple], name: str,
                 exp = validate_data(doc, PointSource(name, k, _items(axes, values)))
                 group = groups[key] = Group(exp, doc)
                 plants[key] = registry.create(registry.PLANTS, exp.plant)
-                x0 = joint_sweep.first_state(exp) if joint else (exp.initial_state.x1,
-                                                                 exp.initial_state.x2)
+                x0 = (tuple(exp.initial_state.x1) + tuple(exp.initial_state.x2) if joint
+                      else (exp.initial_state.x1, exp.initial_state.x2))
             else:
                 x0 = _initial_state(group, plants[key], ic_axes, [values[i] for i in ic],
                                     PointSource(name, k, _items(axes, values)), joint)
@@ -275,7 +276,9 @@ def _initial_state(group: Group, plant, axes, values, source, joint=False) -> tu
     state = {"initial_state": copy.deepcopy(group.doc.get("initial_state"))}
     _apply(state, axes, values)
     if joint:
-        return joint_sweep.group_state(group, plant, state["initial_state"], source)
+        from ffntsm_cli.app.joint_sweep import group_state
+
+        return group_state(group, plant, state["initial_state"], source)
     try:
         s = InitialState.model_validate(state["initial_state"])
         ok = plant.validate_initial_state(s.x1, s.x2) is None
