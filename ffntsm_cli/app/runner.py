@@ -212,12 +212,12 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
     """
     experiment, data = load_experiment(config, list(overrides))
     config_name = "<dict>" if isinstance(config, Mapping) else str(config)
-    if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
-        return _run_joint(experiment, config, overrides, out, force, progress, write)
     if experiment.sweep is not None:
         raise FfntsmError(f"{config}: this experiment has a sweep: section; run it with "
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
                           "config once)")
+    if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
+        return _run_joint(experiment, config, overrides, out, force, progress, write)
     run_dir = run_dir_for(experiment, out) if write else None
     if write:
         check_run_dir(run_dir, force)
@@ -297,9 +297,21 @@ def _run_joint(experiment, config, overrides, out, force, progress, write) -> Ru
         check_run_dir(run_dir, force)
     start = time.perf_counter()
     built, trajs, failures, timings, rows = execute_joint(experiment, progress)
+    evidence = None
+    if experiment.evidence is not None:  # app/joint_evidence.py: the fixed-step sample
+        from ffntsm_cli.app.joint_evidence import collect
+
+        begun = time.perf_counter()
+        evidence = collect(experiment, built, progress)
+        timings["evidence"] = round(time.perf_counter() - begun, 3)
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_joint_outputs(tmp, experiment, built, trajs, rows)
+            if evidence is not None:
+                from ffntsm_cli.report.joint_evidence import write_joint_evidence
+
+                r, _, redrawn, controllers, table = evidence
+                write_joint_evidence(tmp, experiment, r, redrawn, controllers, table)
             timings["total"] = round(time.perf_counter() - start, 3)
             write_manifest(tmp / "manifest.json", config=str(config),
                            overrides=list(overrides), timings=timings,

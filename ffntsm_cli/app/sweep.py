@@ -22,6 +22,11 @@ equal-length axes side by side; ``random``: ``samples`` draws from
    writes ``sweep.csv``, ``sweep.resolved.yaml``, ``manifest.json`` and
    ``figures/sweep_<metric>.png`` into an atomically renamed run directory.
 
+On a plant of n > 1 joints the points and tasks are the same; :mod:`ffntsm_cli.app.joint_sweep`
+fits the paths to per-joint entries, checks the initial states and runs each task on the
+compiled n-joint engine, its rows those of the n-joint ``metrics.csv`` (from each trajectory's
+record, in chunks).
+
 Rows are sorted by point, then by controller order, and floats are written as ``repr``, so a
 sweep's ``sweep.csv`` does not depend on the executor, the number of workers or the order in
 which the tasks finish.
@@ -51,6 +56,7 @@ from ffntsm_cli.app.metric_rows import metric_columns
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.app.sweep_points import Group, load_sweep, parse_over, prepare
 from ffntsm_cli.config import resolved_yaml, validate_data
+from ffntsm_cli.config.joint_models import is_joint_document, is_joint_experiment
 from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.models import SweepConfig
 from ffntsm_cli.config.sweep_grammar import Axis, axes_of, expand
@@ -64,8 +70,15 @@ def _run_key(experiment, j: int, x0) -> str:
     parts = experiment.model_dump(mode="json", by_alias=True, include={
         "plant", "model", "parameters", "reference", "disturbance", "simulation", "control",
         "actuator", "sensor", "metrics"})
-    parts["controller"] = experiment.controllers[j].model_dump(mode="json", by_alias=True)
+    ctrl = experiment.controllers[j]  # on n joints: the resolved entry, a dict
+    parts["controller"] = ctrl if isinstance(ctrl, dict) else ctrl.model_dump(
+        mode="json", by_alias=True)
     return json.dumps([parts, x0], sort_keys=True)
+
+
+def controller_labels(experiment) -> list[str]:
+    """The controllers' labels, in order (on n joints the entries are resolved dicts)."""
+    return [c["label"] if isinstance(c, dict) else c.label for c in experiment.controllers]
 
 
 def plan(groups: list[Group], chunk_size: int | None = None):
@@ -110,6 +123,10 @@ def run_task(task: dict) -> list[dict]:
         One metrics row (the columns of metrics.csv, plain floats and strings) per initial
         state; a failed trajectory has status ``failed`` and the error text.
     """
+    if is_joint_document(task["doc"]):  # a plant of n > 1 joints
+        from ffntsm_cli.app.joint_sweep import task_rows
+
+        return task_rows(task)
     experiment = validate_data(task["doc"], Source("sweep task", {}, {}))
     plant = registry.create(registry.PLANTS, experiment.plant)
     controller = registry.create(registry.CONTROLLERS,
@@ -307,7 +324,13 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
     if own:
         ex.close()
     simulated = time.perf_counter()
-    columns = ["point", *(a.key for a in axes), *metric_columns(experiment.metrics)]
+    if is_joint_experiment(experiment):
+        from ffntsm_cli.app.joint_runner import joint_columns
+
+        metrics = joint_columns(experiment.joints)
+    else:
+        metrics = metric_columns(experiment.metrics)
+    columns = ["point", *(a.key for a in axes), *metrics]
     table = []
     for k, values in enumerate(points):
         head = {"point": k, **{a.key: v for a, v in zip(axes, values, strict=True)}}
@@ -316,7 +339,7 @@ def run_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=No
             "points": len(points), "rows": len(table), "axes": [a.key for a in axes],
             "over": list(over), "groups": len(groups), "tasks": len(tasks),
             **ex.describe()}
-    labels = [c.label for c in experiment.controllers]
+    labels = controller_labels(experiment)
     with staged_dir(run_dir, force) as tmp:
         write_csv(tmp / "sweep.csv", columns, table)
         resolved = experiment.model_copy(update={"sweep": spec})
