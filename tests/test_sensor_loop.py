@@ -139,15 +139,17 @@ def test_a_config_with_a_sensor_runs_it(tmp_path):
         "noise": "uniform", "std": [1e-3, 0.01], "quantization": {"x1": 1e-4}, "seed": 3})))
     exp, _ = load_experiment(cfg)
     o = exp.run_options()
-    assert o.sensor == (2.0, 1e-3, 0.01, 1e-4, 0.0, 0, 0, 0, 0, 0, 0) and o.sensor_seed == 3
+    # [kind, std, q, tau, est, x2_index, p_0 .. p_7] (sensor_vector)
+    assert o.sensor == (2.0, 1e-3, 0.01, 1e-4, 0.0, 0, 0, 0, 0, *[0] * 8) and o.sensor_seed == 3
     assert o.realistic
     cfg2 = write(tmp_path, yaml.safe_dump(_doc(sensor={"std": {"x2": 0.5}})), "y.yaml")
     o2 = load_experiment(cfg2)[0].run_options()
-    assert o2.sensor == (1.0, 0.0, 0.5, 0.0, 0.0, 0, 0, 0, 0, 0, 0) and o2.sensor_seed == 0
+    assert o2.sensor == (1.0, 0.0, 0.5, 0.0, 0.0, 0, 0, 0, 0, *[0] * 8) and o2.sensor_seed == 0
     cfg3 = write(tmp_path, yaml.safe_dump(_doc(sensor={
         "measured": ["x1"], "estimator": {"type": "levant", "L": 50}})), "z.yaml")
     o3 = load_experiment(cfg3)[0].run_options()
-    assert o3.sensor == (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 50.0, 1.5, 1.1, 0.0, 0.0)
+    assert o3.sensor == (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 50.0, 1.5, 1.1, *[0] * 5)
+    assert o3.estimator == "levant" and o.estimator is None
     plain, _ = load_experiment(CONFIGS / "double_integrator.yaml")
     assert plain.run_options().sensor is None and not plain.run_options().realistic
     assert "sensor" not in plain.model_dump()

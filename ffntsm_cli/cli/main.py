@@ -139,11 +139,13 @@ def validate(config: ConfigArg, set_: SetOpt = None) -> None:
 
 @app.command("list")
 def list_plugins() -> None:
-    """List the installed plants, controllers (parameters, defaults) and report plugins."""
+    """List the installed plants, controllers, estimators (parameters, defaults) and report
+    plugins."""
     from ffntsm_cli.model import registry
 
     try:
-        groups = [(registry.PLANTS, "plant"), (registry.CONTROLLERS, "controller")]
+        groups = [(registry.PLANTS, "plant"), (registry.CONTROLLERS, "controller"),
+                  (registry.ESTIMATORS, "estimator")]
         for group, kind in groups:
             table = Table(title=f"{kind}s ({group})")
             table.add_column("type")
@@ -157,7 +159,7 @@ def list_plugins() -> None:
                     key = f.alias or fname
                     default = f.get_default(call_default_factory=True)
                     shown = _num(default) if isinstance(default, float) else default
-                    fields.append(f"{key}={shown}")
+                    fields.append(key if f.is_required() else f"{key}={shown}")
                 table.add_row(name, f"{cls.__module__}:{cls.__name__}", ", ".join(fields))
             out.print(table)
         table = Table(title=f"reports ({registry.REPORTS})")

@@ -221,6 +221,18 @@ def _bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
             if f >= nyquist]
 
 
+def _estimator_problems(experiment) -> list[tuple[tuple, str]]:
+    """What the estimator's parameters break at the control period (an unstable explicit
+    step: :meth:`ffntsm_cli.model.estimators.base.Estimator.problems`)."""
+    sensor, sim = experiment.sensor, experiment.simulation
+    if sensor is None or sim is None or sensor.estimator is None:
+        return []
+    control = experiment.control
+    period = sim.dt if control is None or control.period is None else control.period
+    return [(("sensor", "estimator", field), msg)
+            for field, msg in sensor.estimator_plugin().problems(period)]
+
+
 def _uncertainty_problems(experiment) -> list[tuple[tuple, str]]:
     from ffntsm_cli.config.uncertainty_paths import uncertainty_problems
 
@@ -279,6 +291,7 @@ CROSS_CHECKS = (
     (("control", "actuator", "sensor", "simulation", "evidence"), _control_problems),
     (("sensor", "plant"), _sensor_problems),
     (("sensor", "control", "simulation"), _bandwidth_problems),
+    (("sensor", "control", "simulation"), _estimator_problems),
     (("uncertainty", "plant", "initial_state", "simulation", "cases", "parameters", "sensor"),
      _uncertainty_problems),
     (("uncertainty", "output"), _study_figure_problems),

@@ -475,6 +475,8 @@ def experiment_model():
                 control_delay=0 if c is None else c.delay,
                 actuator=None if ideal else tuple(float(v) for v in a.vector()),
                 sensor=None if sen is None else sen.vector(),
-                sensor_seed=0 if sen is None else sen.seed, **changes)
+                sensor_seed=0 if sen is None else sen.seed,
+                estimator=None if sen is None or sen.estimator is None else sen.estimator.type,
+                **changes)
 
     return Experiment

@@ -8,12 +8,21 @@ metrics stay on the true state.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_serializer, model_validator
+from pydantic import (
+    BaseModel,
+    Field,
+    ValidationError,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
+from ffntsm_cli.config.field_errors import FieldErrors
 from ffntsm_cli.engine.realistic import sensor_vector
-from ffntsm_cli.model.differentiator import LevantParams
+from ffntsm_cli.model import registry
+from ffntsm_cli.model.estimators.base import MAX_PARAMS
 from ffntsm_cli.model.params import Strict, between
 
 SRC = "sensor"
@@ -43,11 +52,55 @@ def _as_map(v):
     return v
 
 
-class LevantEstimator(LevantParams):
-    """``estimator: {type: levant, L, lambda1, lambda0}``: Levant's differentiator
-    (:mod:`ffntsm_cli.model.differentiator`) gives ``x2`` from the measured ``x1``."""
+def _message(err: dict) -> str:
+    if err["type"] == "missing":
+        return "required field is missing"
+    if err["type"] == "extra_forbidden":
+        return "unknown field (not allowed here)"
+    return err["msg"].removeprefix("Value error, ")
 
-    type: Literal["levant"]
+
+def estimator_entry(v):
+    """``sensor.estimator``: ``{type: NAME, ...}`` validated by the ``Params`` of the plugin
+    ``NAME`` of the entry-point group ``ffntsm.estimators``
+    (:mod:`ffntsm_cli.model.estimators.base`; ``levant``: Levant's differentiator,
+    ``high_gain``: the linear high-gain observer), or None.
+
+    Raises
+    ------
+    FieldErrors
+        One ``(path, message)`` per problem, the path inside the entry (``("type",)``,
+        ``("L",)``...).
+    """
+    if v is None or isinstance(v, BaseModel):
+        return v
+    if not isinstance(v, dict):
+        raise ValueError(f"give {{type: NAME, ...}}, NAME one of "
+                         f"{', '.join(registry.plugins(registry.ESTIMATORS))} (got {v!r})")
+    known = registry.plugins(registry.ESTIMATORS)
+    if "type" not in v:
+        raise FieldErrors([(("type",), f"required field is missing (one of "
+                                       f"{', '.join(known)})")])
+    name = v["type"]
+    if not isinstance(name, str) or name not in known:
+        raise FieldErrors([(("type",), f"unknown type {name!r}"
+                                       f"{registry.suggestion(name, registry.ESTIMATORS)} "
+                                       f"(known: {', '.join(known)})")])
+    cls = known[name]
+    bad = cls.declaration_problems()
+    if bad:
+        raise FieldErrors([(("type",), f"the estimator plugin {name!r} cannot run: "
+                                       + "; ".join(bad))])
+    try:
+        config = registry.config_model(registry.ESTIMATORS, name).model_validate(v)
+    except ValidationError as exc:
+        raise FieldErrors([(tuple(err["loc"]), _message(err))
+                           for err in exc.errors(include_url=False)]) from None
+    n = len(cls(config).values())
+    if n > MAX_PARAMS:
+        raise FieldErrors([(("type",), f"the estimator plugin {name!r} has {n} parameters, "
+                                       f"at most {MAX_PARAMS}")])
+    return config
 
 
 class SensorConfig(Strict):
@@ -57,7 +110,8 @@ class SensorConfig(Strict):
     ``>= 0``, default 0: exact), and the noise ``seed`` (an integer ``>= 0``): the noise of
     trajectory ``i`` at control sample ``m`` is the counter-based draw ``(seed, i, m, state)``
     of :mod:`ffntsm_cli.model.noise`. ``measured`` (default both) lists the measured states;
-    without ``x2`` the controller's ``x2`` is the ``estimator``'s (required then).
+    without ``x2`` the controller's ``x2`` is the ``estimator``'s (required then;
+    :func:`estimator_entry`).
     ``bandwidth`` (Hz per state, default 0: white) band-limits the noise: each state's draws
     go through a first-order low-pass filter of that corner frequency that keeps the variance
     (:func:`~ffntsm_cli.model.noise.lowpass_update`); it must stay below the Nyquist frequency
@@ -69,7 +123,7 @@ class SensorConfig(Strict):
     seed: int = 0
     measured: list[Literal["x1", "x2"]] = Field(default_factory=lambda: ["x1", "x2"],
                                                 min_length=1, max_length=2)
-    estimator: LevantEstimator | None = None
+    estimator: Any = None
     bandwidth: PerState = Field(default_factory=PerState)
 
     @model_validator(mode="after")
@@ -81,8 +135,6 @@ class SensorConfig(Strict):
             raise ValueError("measured: the controller needs x2: add sensor.estimator: "
                              "levant or measure x2")
         if "x2" not in self.measured:
-            from ffntsm_cli.config.field_errors import FieldErrors
-
             given = [(f, getattr(self, f).x2) for f in ("std", "quantization")
                      if getattr(self, f).x2 != 0]
             if given:
@@ -93,6 +145,9 @@ class SensorConfig(Strict):
             raise ValueError("estimator: estimates x2, which sensor.measured lists: drop x2 "
                              "from measured or the estimator")
         return self
+
+    _estimator_entry = field_validator("estimator", mode="before")(classmethod(
+        lambda cls, v: estimator_entry(v)))
 
     _maps = field_validator("std", "quantization", "bandwidth", mode="before")(classmethod(
         lambda cls, v: _as_map(v)))
@@ -111,10 +166,17 @@ class SensorConfig(Strict):
             data.pop("bandwidth", None)
         return data
 
+    def estimator_plugin(self):
+        """The estimator plugin's instance (:mod:`ffntsm_cli.model.estimators.base`), or
+        None without an estimator."""
+        e = self.estimator
+        return None if e is None else registry.create(registry.ESTIMATORS, e)
+
     def vector(self) -> tuple[float, ...]:
         """``SimulationOptions.sensor``: :func:`ffntsm_cli.engine.realistic.sensor_vector`."""
-        e = self.estimator
-        levant = None if e is None else (e.L, e.lambda1, e.lambda0)
+        plugin = self.estimator_plugin()
+        est = None if plugin is None else (type(plugin).x2_index, plugin.values())
         tau = tuple(0.0 if f == 0 else 1.0 / (2.0 * math.pi * f) for f in self.bandwidth.pair())
         return tuple(float(v) for v in sensor_vector(self.noise, self.std.pair(),
-                                                     self.quantization.pair(), levant, tau))
+                                                     self.quantization.pair(), None, tau,
+                                                     estimator=est))

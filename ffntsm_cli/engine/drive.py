@@ -74,7 +74,7 @@ def kernel_tick(fault, abort, done, k, t, y1, y2):
 def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
           mismatch, realistic, P, Q, M, E, index, Z, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n,
           scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, abort, done, act,
-          period, delay, sen, seed, tid):
+          period, delay, sen, seed, tid, est_start, est_update):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`ffntsm_cli.engine.loop.run`
     each (``rec``, ``out``: as there), with row ``index[i]`` of the parameter block ``P, Q``
     and row ``i`` of the controller state ``Z`` as tuples of ``NP``, ``NQ`` and ``NZ`` floats
@@ -87,7 +87,8 @@ def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, s
     ``realistic``, ``act``, ``period``, ``delay``: the sampling, delay and actuator
     (:mod:`ffntsm_cli.engine.realistic`; one delay line, reset per trajectory); ``sen``,
     ``seed``, ``tid``: the sensor, each trajectory's noise seed and its index in the run
-    (``seed[i]``, ``tid[i]``). Compiled only.
+    (``seed[i]``, ``tid[i]``); ``est_start``, ``est_update``: the estimator's functions.
+    Compiled only.
     """
     fault = np.zeros(NFAULT)
     line = np.zeros(delay + 1)
@@ -103,5 +104,6 @@ def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, s
         run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
             mismatch, realistic, p, q, qm, z, w, i, x0[i, 0], x0[i, 1], r, dr, ddr, rh, drh, ddrh,
             dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort,
-            done, TICK - 1, act, period, delay, line, sen, seed[i], tid[i])
+            done, TICK - 1, act, period, delay, line, sen, seed[i], tid[i], est_start,
+            est_update)
         done[0] = before + n + 1

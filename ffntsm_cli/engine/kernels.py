@@ -55,6 +55,8 @@ from ffntsm_cli.engine.loop import OUT_FIELDS
 from ffntsm_cli.engine.workers import THREADS_ENV, threads  # noqa: F401 - this module's API
 from ffntsm_cli.model import actuator, cache, differentiator, elementary, jit, noise
 from ffntsm_cli.model.cache import CACHE_ENV, cache_dir  # noqa: F401 - part of this module's API
+from ffntsm_cli.model.estimators import base as estimator_base
+from ffntsm_cli.model.estimators import high_gain, levant
 
 __all__ = ["OUT_FIELDS", "execute", "load", "module_source", "specialized_source", "threads"]
 
@@ -62,16 +64,20 @@ __all__ = ["OUT_FIELDS", "execute", "load", "module_source", "specialized_source
 #: engine's (``point_at, check, tick``) as arguments, and those the engine's callables are;
 #: :func:`specialized_source` rewrites them with the callables as module globals.
 SPECIALIZED = ("point", "derivative", "accel", "advance_held", "advance_continuous",
-               "kernel_point", "kernel_check", "kernel_tick", "run", "drive", "zaxpy", "zrk4")
-CALLABLES = ("law", "terms", "mterms", "valid", "dist", "point_at", "check", "tick")
+               "kernel_point", "kernel_check", "kernel_tick", "run", "drive", "zaxpy", "zrk4",
+               "estimate_start", "estimate")
+CALLABLES = ("law", "terms", "mterms", "valid", "dist", "point_at", "check", "tick",
+             "est_start", "est_update")
 #: The modules :data:`SPECIALIZED` and the names they use come from.
-SOURCES = (drive_module, loop_module, steps_module)
+SOURCES = (drive_module, loop_module, steps_module, realistic_module)
 #: The modules of this package whose source a kernel is compiled from (or calls into): a
 #: change to any of them makes a new kernel (:func:`module_source`). The jitable blocks of the
-#: realistic loop (noise, actuator, differentiator) are hashed too: every module of the package
-#: that holds compiled code is, so that none can be added to a kernel and missed by its name.
-OWN_MODULES = (jit, elementary, noise, actuator, differentiator, steps_module, loop_module,
-               realistic_module, drive_module, sys.modules[__name__])
+#: realistic loop (noise, actuator, differentiator, the built-in estimators) are hashed too:
+#: every module of the package that holds compiled code is, so that none can be added to a
+#: kernel and missed by its name (a plugin estimator's module: :func:`source_modules`).
+OWN_MODULES = (jit, elementary, noise, actuator, differentiator, estimator_base, levant,
+               high_gain, steps_module, loop_module, realistic_module, drive_module,
+               sys.modules[__name__])
 #: Arguments that become module constants as well (numba then prunes the other branches):
 #: ``stateful`` is ``NZ > 0`` (a controller state, whose tuple arithmetic ``zaxpy``, ``zrk4``
 #: uses numba's ``tuple_setitem`` in place of :func:`ffntsm_cli.engine.steps.tuple_setitem`);
@@ -99,10 +105,14 @@ from {law_module} import {law_name} as _law
 from {terms_module} import {terms_name} as _terms
 from {valid_module} import {valid_name} as _valid
 {model_import}
+from {start_module} import {start_name} as _est_start
+from {update_module} import {update_name} as _est_update
 law = njit(error_model="numpy")(_law)
 terms = njit(error_model="numpy")(_terms)
 valid = njit(error_model="numpy")(_valid)
 {model_terms}
+est_start = njit(error_model="numpy")(_est_start)
+est_update = njit(error_model="numpy")(_est_update)
 first_order = {first_order}
 NP, NQ, NZ = {sizes}
 NM = {nm}
@@ -198,7 +208,7 @@ qualified, source_hash = _qualified, _source_hash
 @functools.lru_cache(maxsize=256)
 def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
                   model=None, realistic: bool = False,
-                  constants: tuple[str, ...] = ()) -> tuple[str, str] | None:
+                  constants: tuple[str, ...] = (), estimator=None) -> tuple[str, str] | None:
     """The generated module's ``(name, source)`` for one combination, or None when a function
     is not importable by its qualified name (a lambda, a local function). ``sizes``: the
     lengths of ``p``, ``q`` and ``z`` (:func:`ffntsm_cli.engine.drive.drive`); ``model``:
@@ -206,20 +216,24 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
     sees a model other than the plant (``mismatch``), else None; ``realistic``: as named;
     ``constants``: the names of the experiment's named constants that ``dist`` may use, bound
     in ``dist`` to the values of its argument ``_w`` (one row of the block's
-    :attr:`~ffntsm_cli.engine.parameters.ParameterBlock.expression`)."""
+    :attr:`~ffntsm_cli.engine.parameters.ParameterBlock.expression`); ``estimator``: the
+    estimator's ``(start, update)`` (:mod:`ffntsm_cli.model.estimators.base`; default
+    :data:`~ffntsm_cli.engine.realistic.DEFAULT_ESTIMATOR`), bound as globals too and their
+    module hashed into the name."""
     import keyword
 
     if any(not c.isidentifier() or keyword.iskeyword(c) or c.startswith("_") for c in constants):
         raise ValueError(f"constants: identifiers not starting with '_' expected, got {constants}")
-    names = [_qualified(f) for f in (law, terms, valid)]
+    est = realistic_module.DEFAULT_ESTIMATOR if estimator is None else tuple(estimator)
+    names = [_qualified(f) for f in (law, terms, valid, *est)]
     if model is not None:
         names.append(_qualified(model[0]))
     if any(q is None for q in names):
         return None
-    (lm, ln), (tm, tn), (vm, vn) = names[:3]
+    (lm, ln), (tm, tn), (vm, vn), (sm, sn), (um, un) = names[:5]
     model_import, model_terms, nm = "", "mterms = terms", 0
     if model is not None:
-        (mm, mn), nm = names[3], int(model[1])
+        (mm, mn), nm = names[5], int(model[1])
         model_import = f"from {mm} import {mn} as _mterms\n"
         model_terms = 'mterms = njit(error_model="numpy")(_mterms)'
     body, needed = specialized_source()
@@ -229,10 +243,12 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
                          valid_name=vn, first_order=bool(first_order), imports=imports,
                          sizes=tuple(int(v) for v in sizes), model_import=model_import,
                          model_terms=model_terms, nm=nm, mismatch=model is not None,
-                         realistic=bool(realistic), ne=len(constants),
+                         realistic=bool(realistic), ne=len(constants), start_module=sm,
+                         start_name=sn, update_module=um, update_name=un,
                          unpack="".join(f"    {c} = _w[{j}]\n" for j, c in enumerate(constants)))
     src += "\n\n" + body
-    key = _source_hash(source_modules(law, terms, valid, *(() if model is None else model[:1])))
+    key = _source_hash(source_modules(law, terms, valid, *est,
+                                      *(() if model is None else model[:1])))
     key = hashlib.sha256((key + src).encode()).hexdigest()[:20]
     return f"ffntsm_kernel_{ln}_{tn}_{key}", src
 
@@ -240,7 +256,8 @@ def module_source(law, terms, valid, first_order: bool, dist: str, sizes: tuple[
 def source_modules(law, terms, valid, *more) -> tuple[str, ...]:
     """The modules whose files the name of a kernel hashes: this package's
     (:data:`OWN_MODULES`), those the generated module imports from, and the plugin's (where
-    ``law``, ``terms`` and ``valid`` live, and ``more``: a nominal model's terms); sorted."""
+    ``law``, ``terms`` and ``valid`` live, and ``more``: the estimator's functions, a nominal
+    model's terms); sorted."""
     _, needed = specialized_source()
     plugin = {getattr(f, "__module__", "") for f in (law, terms, valid, *more)}
     return tuple(sorted({*(m.__name__ for m in OWN_MODULES), *(m for m, _ in needed),
@@ -248,13 +265,14 @@ def source_modules(law, terms, valid, *more) -> tuple[str, ...]:
 
 
 def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
-         model=None, realistic: bool = False, constants: tuple[str, ...] = ()):
+         model=None, realistic: bool = False, constants: tuple[str, ...] = (), estimator=None):
     """The compiled kernel module of a combination (built, or loaded from the cache).
 
     ``sizes``, the lengths of the law's and the plant's parameter vectors and of the
     controller state, are part of the module (:func:`ffntsm_cli.engine.drive.drive`), as is
     ``model`` (``(mterms, nm)``: the nominal model's terms and the length of its vector, or
-    None when the law sees the plant itself; :func:`module_source`), as are the names of the
+    None when the law sees the plant itself; :func:`module_source`), as is the estimator's
+    ``(start, update)`` (``estimator``, default Levant's), as are the names of the
     named constants ``constants`` (their values are data: one row per trajectory). A cache
     entry that fails to load (a truncated ``.nbc``, a garbage ``.nbi``) is removed and the
     kernel compiled again into fresh files; when the cache cannot be written (a full disk) the
@@ -280,10 +298,11 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
     sizes = tuple(int(v) for v in sizes)
     model = None if model is None else (model[0], int(model[1]))
     constants = tuple(constants)
+    estimator = None if estimator is None else tuple(estimator)
     named = module_source(law, terms, valid, first_order, dist, sizes, model, realistic,
-                          constants)
+                          constants, estimator)
     if named is None:
-        return None, "the law or plant terms are not module-level functions"
+        return None, "the law, plant terms or estimator are not module-level functions"
     name, src = named
     sizes = (*sizes, 0 if model is None else model[1], len(constants))
     return load_source(name, src, functools.partial(_warm, sizes=sizes), (name, sizes))

@@ -51,17 +51,20 @@ evaluates only the plant's terms (no law, no check of ``b``). The applied input 
 at ``rec[i, 6 + len(z)]``. With a sensor (``sen[0] != 0``) the law sees, at each sample, the
 measured state ``(ym1, ym2)`` of :func:`ffntsm_cli.engine.realistic.measure` in place of the
 true one (the plant, the checks and the recorded ``x1, x2, e1, e2`` stay on the truth), its
-``x2`` Levant's estimate when only ``x1`` is measured
-(:func:`ffntsm_cli.engine.realistic.estimate`); it is recorded at ``rec[i, 7 + len(z)]``
-and ``rec[i, 8 + len(z)]``. Off, this branch is pruned and the loop is the ideal one.
+``x2`` the estimator's when only ``x1`` is measured (``est_start``, ``est_update``: the
+plugin's functions, :func:`ffntsm_cli.engine.realistic.estimate`); it is recorded at
+``rec[i, 7 + len(z)]`` and ``rec[i, 8 + len(z)]``. Off, this branch is pruned and the loop
+is the ideal one.
 """
 
 from __future__ import annotations
 
 from ffntsm_cli.engine.realistic import (
+    EST,
     actuator_start,
     command,
     estimate,
+    estimate_start,
     line_reset,
     measure,
     noise_poles,
@@ -96,7 +99,7 @@ STATUS = OUT_FIELDS.index("status")
 def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
         mismatch, realistic, p, q, qm, z, w, i, y1, y2, r, dr, ddr, rh, drh, ddrh, dt, n, scheme,
         every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort, done, mask, act,
-        period, delay, line, sen, seed, tid):
+        period, delay, line, sen, seed, tid, est_start, est_update):
     """The closed loop from ``(y1, y2)`` over ``n`` steps of ``dt`` (see the module docstring).
 
     ``r, dr, ddr`` are the reference and its derivatives at ``k dt`` (``rh, drh, ddrh`` at
@@ -111,14 +114,15 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
     (:func:`ffntsm_cli.engine.steps.point`). ``realistic``, ``act``, ``period``, ``delay``
     and ``line``: the sampling, delay and actuator (module docstring); ``sen``, ``seed``,
     ``tid``: the sensor (:func:`ffntsm_cli.engine.realistic.measure`), its seed and the
-    trajectory's index in the run (an array on the numpy path).
+    trajectory's index in the run (an array on the numpy path); ``est_start``,
+    ``est_update``: the estimator's functions (:mod:`ffntsm_cli.model.estimators.base`).
     """
     if first_order:
         y2 = full_like(y1, 0.0)
     u = full_like(y1, 0.0)  # held between the samples of the realistic loop
     s, ua, dz, astate = u, u, z, actuator_start(u)
     ym1, ym2 = y1, y2  # the measured state (sensor), held between the samples
-    d0, d1 = y1, y2  # Levant's differentiator (an estimated x2)
+    d = estimate_start(est_start, sen, y1)  # the estimator's state (an estimated x2)
     m = 0  # samples so far (realistic); the next is at step next_ctl
     next_ctl = 0
     h = period * dt
@@ -144,9 +148,8 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                 ym1, ym2 = y1, y2
                 if realistic and sen[0] != 0.0:
                     ym1, ym2, n1, n2 = measure(sen, seed, tid, m, y1, y2, n1, n2, a1, a2)
-                    if sen[5] != 0.0:
-                        d0, d1 = estimate(sen, m, ym1, d0, d1, h)
-                        ym2 = d1
+                    if sen[EST] != 0.0:
+                        d, ym2 = estimate(est_start, est_update, sen, m, ym1, d, h)
                 u, s, f, b, v, dz = point_at(law, terms, mterms, p, q, qm, z, first_order,
                                              stateful, mismatch, t, ym1, ym2, r[k], dr[k],
                                              ddr[k], fault)

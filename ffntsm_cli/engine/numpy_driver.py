@@ -13,7 +13,7 @@ import numpy as np
 from ffntsm_cli.engine import steps
 from ffntsm_cli.engine.loop import NFAULT, NOUT, run
 from ffntsm_cli.engine.parameters import numpy_functions, numpy_terms
-from ffntsm_cli.engine.realistic import SENSOR_OFF, delay_line
+from ffntsm_cli.engine.realistic import DEFAULT_ESTIMATOR, SENSOR_OFF, delay_line
 from ffntsm_cli.engine.steps import B_MIN, GAIN_VANISHED, OK, fault_reason
 from ffntsm_cli.model.errors import SimulationError
 
@@ -29,7 +29,7 @@ def reason(code, plant, b, i, batch) -> str:
 
 def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half, dt, n,
                scheme, every, record, rec, threshold, selection, progress, model=None,
-               control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None)):
+               control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None, DEFAULT_ESTIMATOR)):
     """The numpy driver: :func:`ffntsm_cli.engine.loop.run` on arrays, one call per group of
     trajectories sharing their parameters (:meth:`ParameterBlock.groups`; one group unless
     the block varies).
@@ -38,8 +38,9 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
     (:data:`ffntsm_cli.engine.loop.OUT_FIELDS`). With a record, the first fault raises (the
     earliest of the groups'); without, failed trajectories go on as NaN until the end (their
     summaries are discarded). ``control``: ``(realistic, period, delay, act)``, ``sensor``:
-    ``(sen, seed, tid)`` (:mod:`ffntsm_cli.engine.realistic`; ``seed`` one for all or one
-    per trajectory). The disturbance is called as ``disturbance(t, x1, x2, *w)`` with the
+    ``(sen, seed, tid, (est_start, est_update))`` (:mod:`ffntsm_cli.engine.realistic`;
+    ``seed`` one for all or one per trajectory; the estimator's functions). The disturbance
+    is called as ``disturbance(t, x1, x2, *w)`` with the
     group's named constants ``w`` (none without them).
     """
     groups = parameters.groups()
@@ -75,7 +76,8 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
 
 def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n, scheme,
                every, record, rec, threshold, selection, progress, index, batch,
-               nominal=(None, ()), control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None)):
+               nominal=(None, ()), control=(False, 1, 0, None),
+               sensor=(SENSOR_OFF, 0, None, DEFAULT_ESTIMATOR)):
     """:func:`run_numpy` on the trajectories ``index`` of the batch of ``batch``, which share
     the parameters ``row = (p, q, w)`` (``w``: the named constants) and
     ``nominal = (model, q^)`` (no model: None; ``index`` numbers them in the messages)."""
@@ -124,7 +126,7 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
     mask = (1 << (max(1, n // 100).bit_length() - 1)) - 1
     p, q, w = row
     realistic, period, delay, act = control
-    sen, seed, tid = sensor
+    sen, seed, tid, (est_start, est_update) = sensor
     tid = index if tid is None else tid[index]
     seed = seed[index] if np.ndim(seed) else seed
 
@@ -138,5 +140,5 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
             len(z) > 0, mismatch, realistic, p, q, qm, z, w, slice(None), x0[:, 0].copy(),
             x0[:, 1].copy(), *ref, *ref_half, dt, n, scheme, every, record, rec, threshold,
             *selection, out, fault, None, None, mask, act, period, delay,
-            delay_line(delay, n_traj), sen, seed, tid)
+            delay_line(delay, n_traj), sen, seed, tid, est_start, est_update)
     return out

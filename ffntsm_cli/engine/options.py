@@ -11,6 +11,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from ffntsm_cli.engine.realistic import EST, EST_P, NSENSOR
 from ffntsm_cli.model.budgets import ADAPTIVE_MAX_STEPS
 
 #: The integration methods (:data:`ffntsm_cli.engine.simulate.METHODS` maps each to its
@@ -96,12 +97,16 @@ class SimulationOptions:
     actuator : tuple of 4 floats or None
         ``(limit, rate_limit, lag, dead_zone)``
         (:func:`ffntsm_cli.model.actuator.actuator_vector`), or None for an ideal actuator.
-    sensor : tuple of 11 floats (or 9: white noise) or None
-        ``(kind, std_x1, std_x2, q_x1, q_x2, est, L, lambda1, lambda0)``
+    sensor : tuple of 17 floats or None
+        ``(kind, std_x1, std_x2, q_x1, q_x2, tau_x1, tau_x2, est, x2_index, p_0 .. p_7)``
         (:func:`ffntsm_cli.engine.realistic.sensor_vector`), or None: the controller sees the
         true state.
     sensor_seed : int
         The sensor noise's seed, ``>= 0`` (:mod:`ffntsm_cli.model.noise`).
+    estimator : str or None
+        The entry point (group ``ffntsm.estimators``) of the estimator whose parameters the
+        sensor vector holds, or None: Levant's differentiator when the vector estimates ``x2``
+        (:func:`ffntsm_cli.engine.realistic.estimator_functions`).
 
     Raises
     ------
@@ -130,6 +135,7 @@ class SimulationOptions:
     actuator: tuple[float, float, float, float] | None = None
     sensor: tuple[float, ...] | None = None
     sensor_seed: int = 0
+    estimator: str | None = None
 
     def __post_init__(self):
         for name, allowed in (("method", METHOD_NAMES), ("control_update", CONTROL_UPDATES),
@@ -161,12 +167,14 @@ class SimulationOptions:
                 raise ValueError("actuator must be (limit, rate_limit, lag, dead_zone)")
         if self.sensor is not None:
             object.__setattr__(self, "sensor", tuple(float(v) for v in self.sensor))
-            if len(self.sensor) == 9:  # without the noise's time constants: white noise
-                object.__setattr__(self, "sensor", (*self.sensor, 0.0, 0.0))
-            if len(self.sensor) != 11 or self.sensor[0] not in (1.0, 2.0) or min(
-                    self.sensor[1:]) < 0:
-                raise ValueError("sensor must be (kind 1 or 2, std_x1, std_x2, q_x1, q_x2, "
-                                 "est, L, lambda1, lambda0, tau_x1, tau_x2), each >= 0")
+            if len(self.sensor) != NSENSOR or self.sensor[0] not in (1.0, 2.0) or min(
+                    self.sensor[1:EST_P]) < 0:
+                raise ValueError(f"sensor must be {NSENSOR} floats (kind 1 or 2, std_x1, "
+                                 "std_x2, q_x1, q_x2, tau_x1, tau_x2, est, x2_index, each >= 0, "
+                                 "then the estimator's parameters): sensor_vector()")
+        if self.estimator is not None and (self.sensor is None or self.sensor[EST] == 0):
+            raise ValueError("estimator: names the estimator of a sensor vector that estimates "
+                             "x2 (sensor_vector(estimator=...))")
         if int(self.sensor_seed) != self.sensor_seed or not 0 <= self.sensor_seed < 2**63:
             raise ValueError(f"sensor_seed must be a whole number >= 0, got "
                              f"{self.sensor_seed!r}")

@@ -21,8 +21,10 @@ the measured state ``y = quantize(x + std w, q)`` per state, the plant integrati
 :mod:`ffntsm_cli.model.noise`: standard normal, or uniform on ``[-sqrt(3), sqrt(3)]`` (unit
 variance), so a trajectory's noise is the same whatever batch or chunk it runs in. The
 sensor is off when its vector's kind is 0 (a run-time test, in the realistic branch only).
-When only ``x1`` is measured, ``x2`` comes from Levant's differentiator run on the measured
-``x1`` at the samples (:func:`estimate`).
+When only ``x1`` is measured, ``x2`` comes from an estimator run on the measured ``x1`` at the
+samples (:func:`estimate`): a plugin of :mod:`ffntsm_cli.model.estimators.base` (Levant's
+differentiator by default), whose parameters travel in the sensor vector and whose functions
+the kernel binds as globals (:func:`estimator_functions`).
 
 Without it (``realistic`` false: a constant of the kernel module, where numba prunes the
 branch; the numpy loop skips the same branch) the loop is the ideal one, operation for
@@ -36,7 +38,8 @@ from __future__ import annotations
 import numpy as np
 
 from ffntsm_cli.model.actuator import actuator_start, actuator_update, actuator_vector
-from ffntsm_cli.model.differentiator import levant_start, levant_update
+from ffntsm_cli.model.estimators.base import MAX_PARAMS, MAX_STATES
+from ffntsm_cli.model.estimators.levant import Levant
 from ffntsm_cli.model.jit import jitable
 from ffntsm_cli.model.noise import (
     lowpass_coefficient,
@@ -47,7 +50,8 @@ from ffntsm_cli.model.noise import (
 )
 
 __all__ = ["NOISE_KINDS", "actuator_start", "command", "control_args", "delay_line",
-           "estimate", "line_reset", "measure", "sensor_args", "sensor_vector"]
+           "estimate", "estimator_functions", "line_reset", "measure", "sensor_args",
+           "sensor_vector"]
 
 #: The sensor's noise kinds, by their code in :func:`sensor_vector` (0: no sensor model).
 NOISE_KINDS = {"gaussian": 1, "uniform": 2}
@@ -104,11 +108,13 @@ def command(line, m, delay, u, state, h, act):
 
 
 def sensor_vector(noise: str = "gaussian", std=(0.0, 0.0), quantization=(0.0, 0.0),
-                  levant=None, tau=(0.0, 0.0)) -> np.ndarray:
+                  levant=None, tau=(0.0, 0.0), estimator=None) -> np.ndarray:
     """The sensor's parameter vector of :func:`measure` and :func:`estimate`:
-    ``[kind, std_x1, std_x2, q_x1, q_x2, est, L, lambda1, lambda0, tau_x1, tau_x2]``
-    (``kind``: :data:`NOISE_KINDS`; ``est`` 1 when ``x2`` is estimated, with Levant's gains
-    after it; ``tau`` the time constants of the band-limited noise, 0: white).
+    ``[kind, std_x1, std_x2, q_x1, q_x2, tau_x1, tau_x2, est, x2_index, p_0 .. p_7]``
+    (``kind``: :data:`NOISE_KINDS`; ``tau`` the time constants of the band-limited noise, 0:
+    white; ``est`` 1 when ``x2`` is estimated, ``x2_index`` the component of the estimator's
+    state that is ``x2`` and ``p`` its parameter vector, padded with zeros to
+    :data:`~ffntsm_cli.model.estimators.base.MAX_PARAMS`).
 
     Parameters
     ----------
@@ -119,23 +125,51 @@ def sensor_vector(noise: str = "gaussian", std=(0.0, 0.0), quantization=(0.0, 0.
     quantization : (float, float)
         Quantization steps of ``x1`` and ``x2`` (``>= 0``; 0: none).
     levant : (float, float, float) or None
-        ``(L, lambda1, lambda0)`` of the differentiator that estimates ``x2``
-        (:class:`~ffntsm_cli.model.differentiator.LevantParams`), or None: ``x2`` measured.
+        ``(L, lambda1, lambda0)``: shorthand for ``estimator=(1, (L, lambda1, lambda0))``,
+        Levant's differentiator (:class:`~ffntsm_cli.model.differentiator.LevantParams`).
     tau : (float, float)
         Time constants (s) of the noise on ``x1`` and ``x2``: the white draws go through the
         variance-keeping first-order low-pass filter
         :func:`~ffntsm_cli.model.noise.lowpass_update` (corner frequency ``1/(2 pi tau)``);
         0: white noise, the draws themselves.
+    estimator : (int, sequence of float) or None
+        ``(x2_index, p)`` of the estimator that gives ``x2``
+        (:class:`~ffntsm_cli.model.estimators.base.Estimator`), or None (and no ``levant``):
+        ``x2`` measured.
     """
-    est = [0.0, 0.0, 0.0, 0.0] if levant is None else [1.0, *map(float, levant)]
+    if levant is not None:
+        estimator = (Levant.x2_index, levant)
+    est = [0.0] * (2 + MAX_PARAMS)
+    if estimator is not None:
+        index, p = int(estimator[0]), [float(v) for v in estimator[1]]
+        if not 0 <= index < MAX_STATES or len(p) > MAX_PARAMS:
+            raise ValueError(f"estimator: x2_index in [0, {MAX_STATES}) and at most "
+                             f"{MAX_PARAMS} parameters expected, got {index} and {len(p)}")
+        est = [1.0, float(index), *p, *[0.0] * (MAX_PARAMS - len(p))]
     return np.array([float(NOISE_KINDS[noise]), *map(float, std), *map(float, quantization),
-                     *est, *map(float, tau)])
+                     *map(float, tau), *est])
 
 
+#: Positions in :func:`sensor_vector`: the noise's time constants, the estimator's flag, the
+#: index of its ``x2`` and its first parameter.
+TAU1, TAU2, EST, EST_X2, EST_P = 5, 6, 7, 8, 9
 #: Length of :func:`sensor_vector`.
-NSENSOR = 11
+NSENSOR = EST_P + MAX_PARAMS
 #: The sensor vector of no sensor model (kind 0): the controller sees the true state.
 SENSOR_OFF = np.zeros(NSENSOR)
+#: The estimator functions of a loop without a named one (never called then: ``est`` is 0).
+DEFAULT_ESTIMATOR = Levant.functions()
+
+
+def estimator_functions(options) -> tuple:
+    """``(start, update)`` of the estimator named by ``options.estimator`` (an entry point of
+    ``ffntsm.estimators``), :data:`DEFAULT_ESTIMATOR` when none is."""
+    name = getattr(options, "estimator", None)
+    if name is None:
+        return DEFAULT_ESTIMATOR
+    from ffntsm_cli.model import registry
+
+    return registry.plugins(registry.ESTIMATORS)[name].functions()
 
 
 @jitable
@@ -193,27 +227,38 @@ def noise_poles(sen, h):
     """The poles ``a = exp(-h/tau)`` of the band-limited noise of the sensor vector ``sen``
     sampled every ``h`` seconds (0 for white noise; :func:`ffntsm_cli.model.noise.
     lowpass_coefficient`)."""
-    return lowpass_coefficient(h, sen[9]), lowpass_coefficient(h, sen[10])
+    return lowpass_coefficient(h, sen[TAU1]), lowpass_coefficient(h, sen[TAU2])
 
 
 @jitable
-def estimate(sen, m, ym1, d0, d1, h):
-    """Sample ``m`` of Levant's differentiator on the measured ``x1`` (``sen[5] != 0``).
+def estimate_start(est_start, sen, y1):
+    """The estimator's state before the first sample (its type: numba's, of the loop's
+    variable), ``est_start(y1, p)``; sample 0 of :func:`estimate` starts it again."""
+    return est_start(y1, sen[EST_P:])
 
-    ``m = 0`` starts it at ``(z0, z1) = (ym1, 0)``
-    (:func:`ffntsm_cli.model.differentiator.levant_start`); later samples take one step
-    ``z_m = z_{m-1} + h F(z_{m-1}, ym1_m)``
-    (:func:`ffntsm_cli.model.differentiator.levant_update`, the sample of this instant
-    held), so the estimate at sample ``m`` has seen the measurement of sample ``m``.
+
+@jitable
+def estimate(est_start, est_update, sen, m, ym1, d, h):
+    """Sample ``m`` of the estimator on the measured ``x1`` (``sen[EST] != 0``).
+
+    ``m = 0`` starts it, ``d = est_start(ym1, p)``; later samples take one step
+    ``d = est_update(d, ym1, h, p)`` (Levant's differentiator:
+    :func:`ffntsm_cli.model.estimators.levant.levant_estimator_update`, one explicit Euler
+    step with the sample of this instant held), so the estimate at sample ``m`` has seen the
+    measurement of sample ``m``. ``p``: the estimator's block of the sensor vector.
 
     Returns
     -------
-    (d0, d1) : tuple
-        The differentiator's state; ``d1`` is the estimate of ``x2`` the controller gets.
+    (d, x2) : tuple
+        The estimator's state and its component ``sen[EST_X2]``, the estimate of ``x2`` the
+        controller gets.
     """
+    p = sen[EST_P:]
     if m == 0:
-        return levant_start(ym1, 0.0 * ym1)
-    return levant_update(d0, d1, ym1, h, sen[6:9])
+        d = est_start(ym1, p)
+    else:
+        d = est_update(d, ym1, h, p)
+    return d, d[int(sen[EST_X2])]
 
 
 def control_args(options) -> tuple:

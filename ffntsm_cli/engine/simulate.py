@@ -35,7 +35,7 @@ from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS
 from ffntsm_cli.engine.numpy_driver import reason, run_numpy
 from ffntsm_cli.engine.options import ENGINES, SimulationOptions
 from ffntsm_cli.engine.parameters import ParameterBlock, controller_state, pure
-from ffntsm_cli.engine.realistic import control_args, sensor_args
+from ffntsm_cli.engine.realistic import control_args, estimator_functions, sensor_args
 from ffntsm_cli.engine.results import RECORDED, SIGNALS, Summary, Trajectory
 from ffntsm_cli.engine.steps import (
     ABORTED,
@@ -218,7 +218,8 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     module, note = None, "engine: numpy requested"
     if engine != "numpy":
         module, note = _kernel_for(plant, controller, disturbance, x0.shape[0], n, engine,
-                                   parameters, z0, model, o.realistic, names)
+                                   parameters, z0, model, o.realistic, names,
+                                   estimator_functions(o))
         if module is None and engine == "kernel":
             raise FfntsmError(f"controller '{controller.label}': no compiled kernel: {note}")
     info = {"engine": "kernel" if module is not None else "numpy", "engine_note": note}
@@ -294,7 +295,7 @@ def _run_part(run, x0, parameters, z0, rec, tid, seeds, ref, ref_half):
                                expression_rows=parameters.constant_rows(), control=control,
                                sensor=(sen, seeds, tid))
     return run_numpy(plant, controller, disturbance, x0, parameters, z0, *args, progress,
-                     model, (o.realistic, *control), (sen, seeds, tid))
+                     model, (o.realistic, *control), (sen, seeds, tid, estimator_functions(o)))
 
 
 def reference_groups(reference, names, parameters) -> list[tuple[np.ndarray, tuple]]:
@@ -385,7 +386,7 @@ def _work(n_traj: int, n: int, groups: int = 1) -> float:
 
 
 def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z0, model=None,
-                realistic=False, names=()):
+                realistic=False, names=(), estimator=None):
     """The kernel module for this run, or ``(None, why not)``."""
     if engine == "auto" and _work(n_traj, n, len(np.unique(parameters.index))) < KERNEL_MIN_WORK:
         return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
@@ -405,7 +406,7 @@ def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z
     sizes = (parameters.controller.shape[1], parameters.plant.shape[1], z0.shape[1])
     return kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, src, sizes,
                         None if mk is None else (mk.terms, parameters.model.shape[1]), realistic,
-                        constants=names)
+                        constants=names, estimator=estimator)
 
 
 def _selection(t_rec, dt_rec, sample_step, window):

@@ -1,4 +1,5 @@
-"""Discovery of plant and controller plugins through ``importlib.metadata`` entry points.
+"""Discovery of plant, controller, report and estimator plugins through ``importlib.metadata``
+entry points.
 
 The built-in plugins are declared in ``pyproject.toml`` exactly as a third-party package would
 declare its own::
@@ -24,12 +25,13 @@ from ffntsm_cli.model.errors import FfntsmError
 PLANTS = "ffntsm.plants"
 CONTROLLERS = "ffntsm.controllers"
 REPORTS = "ffntsm.reports"
+ESTIMATORS = "ffntsm.estimators"
 
 
 @cache
 def _installed():
     """The entry points of every installed distribution: one scan of ``site-packages`` for
-    the three groups (each scan reads every distribution's ``entry_points.txt``)."""
+    the groups (each scan reads every distribution's ``entry_points.txt``)."""
     return entry_points()
 
 
@@ -40,7 +42,8 @@ def plugins(group: str) -> dict[str, type]:
     Parameters
     ----------
     group : str
-        ``"ffntsm.plants"``, ``"ffntsm.controllers"`` or ``"ffntsm.reports"``.
+        ``"ffntsm.plants"``, ``"ffntsm.controllers"``, ``"ffntsm.reports"`` or
+        ``"ffntsm.estimators"``.
 
     Returns
     -------
