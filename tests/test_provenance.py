@@ -46,7 +46,7 @@ def test_config_in_a_repository_records_that_repositorys_commit(tmp_path):
 
 def test_every_plugin_is_recorded_with_its_distribution_and_version():
     recorded = prov.plugin_distributions()
-    for group in ("ffntsm.plants", "ffntsm.controllers", "ffntsm.reports"):
+    for group in ("ffntsm.plants", "ffntsm.controllers", "ffntsm.reports", "ffntsm.estimators"):
         names = {ep.name: ep for ep in entry_points(group=group)}
         assert set(recorded[group]) == set(names)
         for name, ep in names.items():

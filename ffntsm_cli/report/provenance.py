@@ -22,7 +22,7 @@ NOT_IN_GIT = "not in a git repository"
 LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "sympy", "pydantic", "typer", "matplotlib",
              "pyyaml", "rich")
 #: The plugin groups whose distributions are recorded.
-PLUGIN_GROUPS = ("ffntsm.plants", "ffntsm.controllers", "ffntsm.reports")
+PLUGIN_GROUPS = ("ffntsm.plants", "ffntsm.controllers", "ffntsm.reports", "ffntsm.estimators")
 
 
 def git_state(where: Path) -> dict:
