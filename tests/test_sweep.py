@@ -515,7 +515,8 @@ def test_dry_run_validates_every_point_and_writes_nothing(tmp_path):
     assert res.exit_code == 0, res.output
     text = " ".join(res.stdout.split())
     assert "2200 point(s) x 1 controller(s) (proposed) in 11 group(s)" in text
-    assert f"it would write {out}/sweep.csv" in text
+    # the console wraps a long path anywhere (a worker's tmp_path is longer): compare unwrapped
+    assert f"itwouldwrite{out}/sweep.csv" in "".join(res.stdout.split())
     assert not out.exists()
     bad = runner.invoke(app, ["sweep", str(CONFIGS / "double_integrator.yaml"), "--out",
                               str(out), "--over", "controllers.0.m2=linspace(0.3, 0.9, 4)",
