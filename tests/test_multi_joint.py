@@ -152,7 +152,7 @@ def test_scalar_gain_applies_to_every_joint_and_a_list_sets_each():
      r"controllers.alpha1: a list of 3 for the 2 joints q1, q2: give one number, or one per"),
     ({"alpha1": [1.0, -2.0]}, r"controllers.alpha1\[1\] \(q2\): "),
     ({"switching": ["sign", "smooth"]}, r"controllers.switching: a list must hold numbers"),
-    ({"type": "super_twisting"}, r"controller states"),
+    ({"type": "super_twisting", "k2": [10.0, -1.0]}, r"controllers.k2\[1\] \(q2\): "),
     ({"type": "nope"}, r"unknown controller"),
 ])
 def test_bad_gains_name_the_field_and_joint(entry, message):

@@ -91,7 +91,7 @@ from {vm} import {vn} as _valid
 law = njit(error_model="numpy")(_law)
 terms = njit(error_model="numpy")(_terms)
 valid = njit(error_model="numpy")(_valid)
-NJ, NP, NQ = {sizes}
+NJ, NP, NQ, NZ = {sizes}
 '''
 
 
@@ -109,11 +109,11 @@ def engine_source() -> str:
     return "\n\n\n".join(blocks) + "\n"
 
 
-def _plant_source(n: int, joints, dist) -> str:
+def _plant_source(n: int, joints, dist, nz: int = 0) -> str:
     """``terms_into``, ``valid_at``, ``dist_into``, ``law_rows``, ``laws_into``,
     ``summary_start_all`` and ``summary_update_all`` for ``n`` joints, written out joint by
     joint (module docstring of :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed
-    texts, or None (zero)."""
+    texts, or None (zero); ``nz``: the law's controller states per joint (0: stateless)."""
     qs = ", ".join([f"q[{j}]" for j in range(n)] + [f"dq[{j}]" for j in range(n)])
     lines = ['@njit(error_model="numpy")', "def terms_into(p, t, q, dq, F, B):",
              f"    o = terms(p, t, {qs})"]
@@ -130,10 +130,16 @@ def _plant_source(n: int, joints, dist) -> str:
     lines += ["", "", '@njit(error_model="numpy")', "def law_rows(LP):",
               f"    return ({''.join(f'to_fixed_tuple(LP[{j}], NP), ' for j in range(n))})",
               "", "", '@njit(error_model="numpy")',
-              "def laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s):"]
-    lines += [f"    v[{j}], s[{j}] = law(lp[{j}], t, q[{j}], dq[{j}], q[{j}] - r[{j}, k], "
-              f"dq[{j}] - dr[{j}, k], r[{j}, k], dr[{j}, k], ddr[{j}, k], F[{j}], 1.0)"
-              for j in range(n)]
+              "def laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s, z, dz):"]
+    for j in range(n):
+        call = (f"law(lp[{j}], t, q[{j}], dq[{j}], q[{j}] - r[{j}, k], dq[{j}] - dr[{j}, k], "
+                f"r[{j}, k], dr[{j}, k], ddr[{j}, k], F[{j}], 1.0")
+        if nz == 0:
+            lines.append(f"    v[{j}], s[{j}] = {call})")
+            continue
+        zt = "".join(f"z[{j}, {c}], " for c in range(nz))
+        lines.append(f"    v[{j}], s[{j}], w = {call}, ({zt}))")
+        lines += [f"    dz[{j}, {c}] = w[{c}]" for c in range(nz)]
     each = [f"summary_update(accs[{j}], k, t, e[{j}], u[{j}], threshold, sel, first)"
             for j in range(n)]
     each.append(f"summary_update(accs[{n}], k, t, np.sqrt(sq), 0.0, threshold, sel, first)")
@@ -152,7 +158,7 @@ def module_source(law, terms, valid, joints: tuple, dist: tuple | None,
     """The generated module's ``(name, source)`` for the law, the plant's ``joint_terms`` and
     ``joint_valid``, its joints and the disturbance's printed texts (None: none), or None when
     a function is not importable by its qualified name. ``sizes``: the lengths of the law's
-    and the plant's parameter vectors."""
+    and the plant's parameter vectors and the number of controller states per joint."""
     names = [kernels.qualified(f) for f in (law, terms, valid)]
     if any(q is None for q in names):
         return None
@@ -161,7 +167,7 @@ def module_source(law, terms, valid, joints: tuple, dist: tuple | None,
     src = _HEADER.format(law=f"{lm}.{ln}", terms=f"{tm}.{tn}", dist=dist, numpy=_NUMPY,
                          steps=", ".join(_STEPS), lm=lm, ln=ln, tm=tm, tn=tn, vm=vm,
                          vn=vn, sizes=(n, *(int(v) for v in sizes)))
-    src += "\n\n" + _plant_source(n, joints, dist) + "\n\n" + engine_source()
+    src += "\n\n" + _plant_source(n, joints, dist, int(sizes[2])) + "\n\n" + engine_source()
     key = kernels.source_hash(tuple(sorted({*OWN_MODULES, lm, tm, vm})))
     key = hashlib.sha256((key + src).encode()).hexdigest()[:20]
     return f"{kernels.cache.KERNEL_PREFIX}joints_{ln}_{tn}_{key}", src
@@ -193,7 +199,7 @@ def load(plant, vlaw, disturbance=None):
         return None, why
     jit.register_all()
     kind = type(plant)
-    sizes = (vlaw.params.shape[1], np.asarray(plant.parameter_vector()).size)
+    sizes = (vlaw.params.shape[1], np.asarray(plant.parameter_vector()).size, vlaw.nz)
     named = module_source(vlaw.law, kind.joint_terms, kind.joint_valid, tuple(plant.joints),
                           texts, sizes)
     if named is None:
@@ -206,7 +212,8 @@ def _warm(module, n, sizes) -> None:
     """Compile (or load from the cache) the kernel's only signature, on an empty range."""
     ref = (np.zeros((n, 2)),) * 3
     execute(module, np.zeros((n, sizes[0])), np.zeros(sizes[1]), np.zeros((1, 2 * n)), ref,
-            1.0, 0, 1, True, 0.0, (0, 0, 1), n_threads=1, i_range=(0, 0))
+            1.0, 0, 1, True, 0.0, (0, 0, 1), n_threads=1, i_range=(0, 0),
+            z0=np.zeros((n, sizes[2])))
 
 
 def _ro(v, dtype=np.float64):
@@ -216,7 +223,7 @@ def _ro(v, dtype=np.float64):
 
 
 def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection, *,
-            n_threads=None, progress=None, i_range=None):
+            n_threads=None, progress=None, i_range=None, z0=None):
     """Run the kernel over the batch ``x0`` (N, 2n) on the thread pool.
 
     Parameters
@@ -235,11 +242,15 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
         The band of the convergence times and the samples TV and effort count (summary).
     n_threads, progress, i_range
         Worker threads, ``progress(fraction)``, the trajectories run (default: all).
+    z0 : ndarray, shape (n, nz), optional
+        The controller's initial states per joint (``VectorLaw.z0``); default none
+        (``nz = 0``, a stateless law).
 
     Returns
     -------
     rec, acc, final, fault : ndarray
-        ``(N, 6, n, steps + 1)`` record (``(1, 6, n, 1)`` without one), ``(N, n + 1, NSUM)``
+        ``(N, 6 + nz, n, steps + 1)`` record (``(1, 6 + nz, n, 1)`` without one),
+        ``(N, n + 1, NSUM)``
         summaries, ``(N, 2n)`` last recorded state, ``(N, 5 + 2n)`` fault rows
         (:mod:`ffntsm_cli.engine.joint_loop`).
     """
@@ -247,7 +258,9 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
     total, nj = x0.shape[0], x0.shape[1] // 2
     lo, hi = (0, total) if i_range is None else i_range
     rows = max(total, 1)
-    rec = np.empty((rows, 6, nj, n + 1)) if record else np.zeros((1, 6, nj, 1))
+    z0 = np.zeros((nj, 0)) if z0 is None else np.asarray(z0, dtype=np.float64)
+    nr = 6 + z0.shape[1]
+    rec = np.empty((rows, nr, nj, n + 1)) if record else np.zeros((1, nr, nj, 1))
     acc, final = np.zeros((rows, nj + 1, NSUM)), np.full((rows, 2 * nj), np.nan)
     fault = np.zeros((rows, len(FAULT_HEAD) + 2 * nj))
     abort = np.zeros(1, np.int64)
@@ -256,7 +269,7 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
     edges = np.linspace(lo, hi, n_chunks + 1).round().astype(int)
     done = np.zeros(n_chunks, np.int64)
     j_lo, j_hi, stride = (int(v) for v in selection)
-    head = (_ro(LP), _ro(P), x0)
+    head = (_ro(LP), _ro(P), _ro(z0.reshape(nj, -1)), x0)
     tail = (*(_ro(v) for v in ref), float(dt), int(n), int(scheme), bool(record), rec,
             float(threshold), j_lo, j_hi, stride, acc, final, fault, abort)
 
@@ -394,7 +407,7 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
     rec, acc, final, fault = execute(
         module, vlaw.params, plant.parameter_vector(), x0, ref, dt, steps, scheme,
         options.record, options.threshold, selection, n_threads=options.threads,
-        progress=progress)
+        progress=progress, z0=vlaw.z0)
     if progress is not None:
         progress(1.0)
     if options.record:
@@ -403,7 +416,9 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
             raise err
         tr = JointTrajectory(vlaw.label, tuple(plant.joints), t_rec,
                              *(rec[:, c].transpose(2, 0, 1) for c in (0, 1)), ref[0].T.copy(),
-                             *(rec[:, c].transpose(2, 0, 1) for c in (2, 3, 4, 5)))
+                             *(rec[:, c].transpose(2, 0, 1) for c in (2, 3, 4, 5)),
+                             {name: rec[:, 6 + c].transpose(2, 0, 1)
+                              for c, name in enumerate(vlaw.state_names)})
         tr.info = info
         return tr
     return _joint_summary(vlaw.label, plant, acc, final, fault, options, info)

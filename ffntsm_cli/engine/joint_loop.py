@@ -5,14 +5,16 @@ These functions are never called here. :mod:`ffntsm_cli.engine.joint_kernels` co
 source (:data:`FUNCTIONS`, each decorated with numba's ``njit``) into a module generated per
 (law, plant terms, valid region, disturbance), which defines the names they use as globals:
 
-* ``NJ``, ``NP``, ``NQ``: the number of joints and the lengths of the law's and the plant's
-  parameter vectors (constants, so that numba unrolls the loops over the joints);
+* ``NJ``, ``NP``, ``NQ``, ``NZ``: the number of joints, the lengths of the law's and the
+  plant's parameter vectors and the number of controller states per joint (0 for a stateless
+  law; constants, so that numba unrolls the loops over the joints);
 * ``law_rows(LP)``: the law's parameter rows (one per joint) as a tuple of tuples, and
-  ``laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s)``: on each joint ``j``, ``v_j, s_j =
-  law(lp[j], t, q_j, q'_j, e1_j, e2_j, q_dj, q_dj', q_dj'', F_j, 1)``, ``law`` the built-in
+  ``laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s, z, dz)``: on each joint ``j``, ``v_j, s_j
+  = law(lp[j], t, q_j, q'_j, e1_j, e2_j, q_dj, q_dj', q_dj'', F_j, 1)``, ``law`` the built-in
   scalar law ``(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``, the very function
   the numpy path (:mod:`ffntsm_cli.model.controllers.vector`) calls (written out joint by
-  joint: values, not array views, reach the law);
+  joint: values, not array views, reach the law); a stateful law (``NZ > 0``) is called with
+  the tuple ``(z[j, 0], ...)`` and its ``dz`` written into ``dz[j]``;
 * ``terms_into(p, t, q, dq, F, B)``: the plant's ``joint_terms`` (the same function as
   :meth:`~ffntsm_cli.model.plants.joints.JointPlant.drift_gain`'s) unpacked into ``F`` (n,)
   and ``B`` (n, n); ``valid_at(p, q, dq)``: its ``joint_valid``;
@@ -28,7 +30,9 @@ The operations, and their order, are those of :func:`ffntsm_cli.engine.multi_joi
 simulate_joints` on one row of its batch: the states ``y1 = q``, ``y2 = q'``, the law per
 joint with ``f = F_i``, ``b = 1``, the solve of ``B u = v`` (:func:`joint_solve`, the
 elimination of :func:`ffntsm_cli.model.controllers.vector.solve` on one system), ``F + B u +
-d`` with ``B u`` summed in joint order, RK4 with ``u`` held (or Euler), and the checks of
+d`` with ``B u`` summed in joint order, RK4 with ``u`` held (or Euler), a controller state
+``z_{k+1} = z_k + dt dz_k`` (``dz`` held with ``u``, the sampled controller of
+:mod:`ffntsm_cli.engine.loop`), and the checks of
 each step in the numpy engine's order (the *phase* of a fault: 0 the state after a step, 1
 a singular ``B`` at a sample, 2 the sample's state and input). A fault stops its trajectory
 only and is written into its row of ``faults``: ``[code, t, phase, pivot, det B, q..., q'...]``.
@@ -61,7 +65,7 @@ TICK = 4096
 FUNCTIONS = ("joint_solve", "joint_accel", "joint_code", "joint_stop", "joint_run", "drive")
 
 # The names the generated module defines (module docstring); unused placeholders here.
-NJ = NP = NQ = 0
+NJ = NP = NQ = NZ = 0
 terms_into = valid_at = dist_into = law_rows = laws_into = to_fixed_tuple = None
 summary_start_all = summary_update_all = None
 
@@ -144,10 +148,11 @@ def joint_stop(fault, code, t, phase, pivot, det, q, dq):
         fault[5 + NJ + j] = dq[j]
 
 
-def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
+def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
               stride, acc, final, fault, abort, done):
     """Trajectory ``i`` of the batch ``x0`` over ``n`` steps of ``dt``: its record
-    ``rec[i]`` (``(6, NJ, n + 1)``: ``q, q', e1, e2, s, u``) or its running summaries
+    ``rec[i]`` (``(6 + NZ, NJ, n + 1)``: ``q, q', e1, e2, s, u`` and the controller states,
+    ``Z0`` (NJ, NZ) at the start) or its running summaries
     ``acc[i]`` (``(NJ + 1, NSUM)``, module docstring; samples ``j_lo..j_hi`` by ``stride``
     count for TV and effort), its last recorded ``(q, q')`` in ``final[i]`` and its fault in
     ``fault[i]``. ``LP``: the law's parameters, a row per joint; ``p``: the plant's."""
@@ -155,6 +160,10 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
     F, B, d, v, u, s, e = (np.empty(NJ), np.empty((NJ, NJ)), np.empty(NJ), np.empty(NJ),
                            np.empty(NJ), np.empty(NJ), np.empty(NJ))
     A, xw, zero = np.empty((NJ, NJ)), np.empty(NJ), np.zeros(NJ)
+    z, dz = np.empty((NJ, NZ)), np.zeros((NJ, NZ))
+    for j in range(NJ):
+        for c in range(NZ):
+            z[j, c] = Z0[j, c]
     s1, s2, b2, c1, c2, d2 = (np.empty(NJ), np.empty(NJ), np.empty(NJ), np.empty(NJ),
                               np.empty(NJ), np.empty(NJ))
     for j in range(NJ):
@@ -175,7 +184,7 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                 joint_stop(fi, ABORTED, t, 0, np.nan, np.nan, y1, y2)
                 break
         terms_into(p, t, y1, y2, F, B)
-        laws_into(lp, t, y1, y2, r, dr, ddr, k, F, v, s)
+        laws_into(lp, t, y1, y2, r, dr, ddr, k, F, v, s, z, dz)
         pivot, det = joint_solve(B, v, A, xw, u)
         scale, nan_b = 1.0, False
         for a in range(NJ):
@@ -205,6 +214,8 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                 rec[i, 3, j, k] = y2[j] - dr[j, k]
                 rec[i, 4, j, k] = s[j]
                 rec[i, 5, j, k] = u[j]
+                for c in range(NZ):
+                    rec[i, 6 + c, j, k] = z[j, c]
         else:
             sel = k == next_sel and k <= j_hi
             if sel:
@@ -234,6 +245,9 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
                 b1 = y2[j] + h * g2[j]
                 y1[j], y2[j] = (y1[j] + dt / 6 * (y2[j] + 2 * b1 + 2 * c1[j] + s2[j]),
                                 y2[j] + dt / 6 * (g2[j] + 2 * b2[j] + 2 * c2[j] + d2[j]))
+        for j in range(NJ):
+            for c in range(NZ):
+                z[j, c] = z[j, c] + dt * dz[j, c]  # dz held with u
         code = joint_code(p, y1, y2, zero)
         if code != OK:
             joint_stop(fi, code, t + dt, 0, np.nan, np.nan, y1, y2)
@@ -246,15 +260,16 @@ def joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j
             final[i, j], final[i, NJ + j] = y1[j], y2[j]
 
 
-def drive(LP, P, x0, i0, i1, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
-          stride, acc, final, fault, abort, done):
+def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo,
+          j_hi, stride, acc, final, fault, abort, done):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`joint_run` each, with
-    the plant's parameters ``P`` as a tuple of ``NQ`` floats; ``done[0]`` counts the steps
+    the plant's parameters ``P`` as a tuple of ``NQ`` floats, ``Z0`` the controller's initial
+    states (NJ, NZ); ``done[0]`` counts the steps
     taken, ``abort[0] != 0`` stops (read before each trajectory and every :data:`TICK`
     steps). Compiled only (``cache=True, nogil=True``)."""
     p = to_fixed_tuple(P, NQ)
     for i in range(i0, i1):
         before = done[0]
-        joint_run(LP, p, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
-                  stride, acc, final, fault, abort, done)
+        joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo,
+                  j_hi, stride, acc, final, fault, abort, done)
         done[0] = before + n + 1

@@ -17,14 +17,22 @@ the solve below ``B_MIN`` times ``max(1, max |B_ij|)``; for n = 1 that is today'
 valid region. The first fault raises a :class:`JointSimulationError` naming the controller,
 the time and the state of every joint (of the first trajectory that failed).
 
-Not yet (docs/multi_joint.md): the compiled kernel, ``control_update: continuous``,
-the adaptive integrator, controllers with states, running summaries without a record, a
-nominal model apart from the plant.
+A controller with states (super-twisting's ``v``: ``VectorLaw.state_names``) carries them per
+trajectory and joint, ``z`` of shape ``(N, n, nz)`` from ``VectorLaw.z0``, each joint's law
+called with its own ``z`` and returning its ``dz`` (the same scalar law as for n = 1). As in
+the one-joint engine with ``control_update: sampled`` (:mod:`ffntsm_cli.engine.loop`), the
+controller is a discrete-time system on the sample clock: ``dz`` is evaluated with ``u`` at
+``t_k`` and held over the step, ``z_{k+1} = z_k + dt dz_k`` (RK4 and Euler alike). The record
+holds ``z_k`` at every sample (``JointTrajectory.state[name]``, shape ``(K, N, n)``).
+
+Not yet (docs/multi_joint.md): ``control_update: continuous`` (for stateful laws that would make
+``z`` one more RK4 state, as the one-joint engine does), the adaptive integrator, a nominal
+model apart from the plant.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -73,7 +81,9 @@ class JointSimulationError(SimulationError):
 @dataclass
 class JointTrajectory:
     """The record of an n-joint run: arrays of shape ``(K, N, n)`` (sample, trajectory, joint),
-    ``t`` of shape ``(K,)`` and ``qd`` (the references) of shape ``(K, n)``."""
+    ``t`` of shape ``(K,)`` and ``qd`` (the references) of shape ``(K, n)``; ``state``: the
+    controller's states by name (``{"v": ...}`` for super-twisting, empty for a stateless
+    law), each ``(K, N, n)``, the value at each sample before the step."""
 
     label: str
     joints: tuple
@@ -85,6 +95,7 @@ class JointTrajectory:
     e2: np.ndarray
     s: np.ndarray
     u: np.ndarray
+    state: dict = field(default_factory=dict)
 
 
 def _references(references, n_steps, dt):
@@ -179,6 +190,9 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     y1, y2 = x0[:, :n].copy(), x0[:, n:].copy()
     K = steps + 1
     rec = {k: np.full((K, N, n), np.nan) for k in ("q", "dq", "e1", "e2", "s", "u")}
+    nz = vlaw.nz
+    z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
+    rec_z = np.full((K, N, n, nz), np.nan)
     names = (*plant.joints, *(f"d{j}" for j in plant.joints))
 
     def fail(code, t, a, b, mask, extra=""):
@@ -200,7 +214,10 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
             t = k * dt
             F, B = plant.drift_gain(y1, y2)
             rk, drk, ddrk = r[:, k], dr[:, k], ddr[:, k]
-            u, s, pivot, det = vector_control(vlaw, t, y1, y2, rk, drk, ddrk, F, B)
+            if nz:
+                u, s, pivot, det, dz = vector_control(vlaw, t, y1, y2, rk, drk, ddrk, F, B, z)
+            else:
+                u, s, pivot, det = vector_control(vlaw, t, y1, y2, rk, drk, ddrk, F, B)
             scale = np.maximum(1.0, np.max(np.abs(B).reshape(N, -1), axis=1))
             singular = ~(pivot >= B_MIN * scale)
             if singular.any():
@@ -213,6 +230,8 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
             rec["q"][k], rec["dq"][k] = y1, g1
             rec["e1"][k], rec["e2"][k] = y1 - rk, g1 - drk
             rec["s"][k], rec["u"][k] = s, u
+            if nz:
+                rec_z[k] = z
             if k == steps:
                 break
             if scheme == EULER:
@@ -226,9 +245,13 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
                 d1, d2 = _rate(plant, dist, t + dt, y1 + dt * c1, y2 + dt * c2, u)
                 y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
                           y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
+            if nz:
+                z = z + dt * dz  # dz held with u (module docstring)
             check(t + dt, y1, y2, np.zeros_like(y1))
+    state = {name: rec_z[..., c] for c, name in enumerate(vlaw.state_names)}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
-                           rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"])
+                           rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],
+                           state)
 
 
 def _first_code(q, dq, u, inside):

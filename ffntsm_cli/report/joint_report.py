@@ -1,7 +1,8 @@
 """The files of an n-joint run (issue 13): time series, Table 2/3-style tables, figures.
 
 * ``timeseries/<label>.csv``: ``t``, then per joint ``<j>, d<j>, <j>_d, e1_<j>, e2_<j>,
-  s_<j>``, then the inputs ``u1 .. un``;
+  s_<j>``, then the inputs ``u1 .. un``, then a stateful controller's states per joint
+  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``);
 * ``table2.csv``: the convergence times (Table 2's columns) of every controller per joint and
   for the whole plant (``joint: all``, the norm ``|e|`` of ``metrics.norm``), with each
   joint's bound and the overall one (the largest) and the assumption they rest on;
@@ -50,6 +51,9 @@ def write_joint_timeseries(path, traj) -> None:
                  traj.e2[:, 0, j], traj.s[:, 0, j]]
     cols += list(input_names(len(traj.joints)))
     data += [traj.u[:, 0, j] for j in range(len(traj.joints))]
+    for state, values in getattr(traj, "state", {}).items():
+        cols += [f"{state}_{name}" for name in traj.joints]
+        data += [values[:, 0, j] for j in range(len(traj.joints))]
     lines = [",".join(cols)] + [",".join(map(repr, r)) for r in np.column_stack(data).tolist()]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
@@ -105,8 +109,14 @@ def tables_markdown(experiment, t2, t3, assumption: str) -> str:
     c3 = ["label", "input", "tv", "effort", "max_abs_u"]
     lines = [f"# {experiment.name}: Tables 2 and 3 per joint", "",
              f"Convergence: {experiment.metrics.mode} of |e1_i| <= threshold per joint; "
-             f"`all`: of |e| ({experiment.metrics.norm} norm). Bounds: {assumption}.", "",
-             "## Table 2: convergence time (s) and bound", ""]
+             f"`all`: of |e| ({experiment.metrics.norm} norm). Bounds: {assumption}.", ""]
+    unbounded = list(dict.fromkeys(r["label"] for r in t2 if r.get("joint") == "all"
+                                   and not r.get("bound_formula")))
+    if unbounded:
+        lines += [f"No bound (t_max nan) for {', '.join(unbounded)}: the theory gives none "
+                  "independent of the initial state (super-twisting: finite-time, not "
+                  "fixed-time), as for one joint.", ""]
+    lines += ["## Table 2: convergence time (s) and bound", ""]
     lines += md_table(c2, [[_cell(r[c]) for c in c2] for r in t2])
     lines += ["", f"## Table 3: TV (41) and effort ({experiment.metrics.effort}), per input "
               "and summed", ""]

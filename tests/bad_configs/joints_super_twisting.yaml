@@ -5,5 +5,6 @@ initial_state: {x1: [1.0, -0.5], x2: [0.0, 0.0]}
 controllers:
   - type: super_twisting
     label: st
+    k2: [10, -1]
 simulation: {dt: 0.001, t_final: 1}
-# expect: error: tests/bad_configs/joints_super_twisting.yaml:6:11 controllers[0].type = 'super_twisting': super_twisting has controller states (v): not supported on n joints yet
+# expect: error: tests/bad_configs/joints_super_twisting.yaml:8:14 controllers[0].k2[1] = -1: must satisfy 0 < k2 (super-twisting, Levant 1998: k2 > C = sup|d'|) (joint q2)

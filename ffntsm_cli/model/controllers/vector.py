@@ -42,17 +42,29 @@ class VectorLaw:
         Row ``i``: joint ``i``'s parameter vector of ``law``.
     controllers : tuple of Controller
         Joint ``i``'s scalar controller (its surface, its bound).
+    state_names : tuple of str
+        The law's controller states per joint (``("v",)`` for super-twisting, empty for a
+        stateless law); a stateful law is ``law(..., f, b, z) -> (u, s, dz)`` on each joint.
+    z0 : ndarray, shape (n, nz)
+        Row ``i``: joint ``i``'s initial controller state (:meth:`Controller.initial_state`).
     """
 
     label: str
     law: object
     params: np.ndarray
     controllers: tuple
+    state_names: tuple = ()
+    z0: np.ndarray | None = None
 
     @property
     def dof(self) -> int:
         """Number of joints."""
         return self.params.shape[0]
+
+    @property
+    def nz(self) -> int:
+        """Number of controller states per joint (0 for a stateless law)."""
+        return len(self.state_names)
 
 
 def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
@@ -75,8 +87,8 @@ def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
     ------
     ConfigError
         A list of the wrong length or of non-numbers, a gain out of its range (the message
-        names the field, the joint's index and name), an unknown controller, or one with
-        controller states (not supported on n joints yet).
+        names the field, the joint's index and name), an unknown controller, or one without a
+        pure law.
     """
     config = dict(config)
     name = config.get("type")
@@ -106,19 +118,20 @@ def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
             raise ConfigError(f"{where}.{field}{index} ({joint}): {err['msg']}") from None
         per_joint.append(registry.create(registry.CONTROLLERS, params))
     first = per_joint[0]
-    if first.state_names:
-        raise ConfigError(f"{where}.type: {name} has controller states "
-                          f"({', '.join(first.state_names)}); not supported on n joints yet")
     kernels = [c.kernel() for c in per_joint]
     if kernels[0] is None:
         raise ConfigError(f"{where}.type: {name} has no pure law; n joints need one")
     rows = np.array([k.params for k in kernels], dtype=np.float64)
-    return VectorLaw(first.label, kernels[0].law, rows, tuple(per_joint))
+    names = tuple(first.state_names)
+    z0 = np.array([c.initial_state() if names else [] for c in per_joint],
+                  dtype=np.float64).reshape(n, len(names))
+    return VectorLaw(first.label, kernels[0].law, rows, tuple(per_joint), names, z0)
 
 
-def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F):
+def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, z=None):
     """Each joint's scalar law with ``f = F_i``, ``b = 1``: ``v_i = -[F_i - q''_di +
-    bracket_i]`` and the surfaces ``s_i``.
+    bracket_i]`` and the surfaces ``s_i`` (and, for a stateful law, the derivatives ``dz`` of
+    each joint's controller state).
 
     Parameters
     ----------
@@ -131,19 +144,31 @@ def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F):
         The references ``q_di`` and their derivatives at ``t``.
     F : ndarray, shape (N, n)
         The drift the law knows.
+    z : ndarray, shape (N, n, nz), optional
+        The controller states (a stateful law only): joint ``i``'s law gets the tuple
+        ``(z[:, i, 0], ..., z[:, i, nz - 1])``, as the one-joint engine passes ``z``.
 
     Returns
     -------
     v, s : ndarray, shape (N, n)
+    dz : ndarray, shape (N, n, nz)
+        Only when ``z`` is given: each joint's ``dz`` from its law.
     """
     N, n = q.shape
     v, s = np.empty((N, n)), np.empty((N, n))
+    dz = None if z is None else np.empty(z.shape)
     for i in range(n):
         x1, x2 = q[:, i], dq[:, i]
-        ui, si = vlaw.law(vlaw.params[i], t, x1, x2, x1 - r[i], x2 - dr[i], r[i], dr[i],
-                          ddr[i], F[:, i], 1.0)
+        args = (vlaw.params[i], t, x1, x2, x1 - r[i], x2 - dr[i], r[i], dr[i], ddr[i],
+                F[:, i], 1.0)
+        if z is None:
+            ui, si = vlaw.law(*args)
+        else:
+            ui, si, dzi = vlaw.law(*args, tuple(z[:, i, c] for c in range(z.shape[2])))
+            for c in range(z.shape[2]):
+                dz[:, i, c] = dzi[c]
         v[:, i], s[:, i] = ui, si
-    return v, s
+    return (v, s) if z is None else (v, s, dz)
 
 
 def solve(B, v):
@@ -198,13 +223,13 @@ def _solve(A, x):
     return u, pivot, sign * np.prod(A[:, range(n), range(n)], axis=1)
 
 
-def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B):
+def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None):
     """Eq. (33) in vector form: ``u = -B^-1 [F - q''_d + bracket]``.
 
     Parameters
     ----------
     vlaw : VectorLaw
-    t, q, dq, r, dr, ddr, F
+    t, q, dq, r, dr, ddr, F, z
         As :func:`joint_brackets`.
     B : ndarray, shape (N, n, n)
         The input gain the law knows.
@@ -215,7 +240,13 @@ def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B):
         Inputs and surfaces.
     pivot, det : ndarray, shape (N,)
         :func:`solve`'s smallest pivot and ``det B``.
+    dz : ndarray, shape (N, n, nz)
+        Only when ``z`` is given (:func:`joint_brackets`).
     """
-    v, s = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F)
+    if z is None:
+        v, s = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F)
+        u, pivot, det = solve(B, v)
+        return u, s, pivot, det
+    v, s, dz = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F, z)
     u, pivot, det = solve(B, v)
-    return u, s, pivot, det
+    return u, s, pivot, det, dz
