@@ -1,7 +1,7 @@
 # Issue 13, a plant of n joints (the grammar: docs/multi_joint.md); results/arm_compare/.
 #
 # The five controllers of issue 13 (the proposed law, the three reconstructed peers, and
-# super-twisting once it exists) on a planar two-link arm tracking a smooth joint reference
+# super-twisting) on a planar two-link arm tracking a smooth joint reference
 # under a bounded disturbance, with Table 2- and Table 3-style outputs per joint and for the
 # whole arm (convergence of each joint and of |e|; TV and effort per input and summed).
 #
@@ -15,7 +15,8 @@
 # is light and fast: M's smallest eigenvalue is about 0.07 kg m^2, at q2 = 0.
 #
 # Disturbance: an acceleration on each joint (q'' = F + B u + d), |d_i| <= 0.7 rad/s^2 below
-# every switching gain (2 for the proposed law, 2.1 for the peers), so every bound applies.
+# every switching gain (2 for the proposed law, 2.1 for the peers), so every bound applies;
+# super-twisting's gains rest on a bound of d's derivative instead (its entry below).
 name: arm_compare
 description: >
   Two-link arm (uniform rods, 1 kg and 1 m each, g = 9.8) tracking q1d = sin(0.5 pi t),
@@ -82,7 +83,19 @@ controllers:
     gamma2: 2/3
     k: 2.1
     rho: 500
-  # - type: super_twisting   # the fifth controller of issue 13, once it exists
+  - type: super_twisting   # the fifth controller of issue 13
+    label: super_twisting
+    source: user
+    note: "Levant; k1 = 15, k2 = 10 on every joint: Levant's condition for |d_i'| <= 7.6"
+    # Levant's (1998) condition k2 > C, k1^2 >= 4 C (k2 + C)/(k2 - C) holds for C up to
+    # super_twisting_rate_bound(15, 10) = 7.6 (ffntsm_cli/model/controllers/super_twisting.py).
+    # Here d1' = cos(2t) + 0.2 cos(q2) dq2 and d2' = -sin(2t) + 0.2 cos(dq1) ddq1, so
+    # |d_i'| <= 1 + 0.2 max(|dq2|, |ddq1|): below 7.6 while |dq2|, |ddq1| < 33 (on this run
+    # at most 1.5 rad/s and 12.4 rad/s^2, so C <= 3.5; the largest |d_i'| on the record is
+    # 2.2). No settling-time bound: finite-time, not fixed-time (t_max nan in the tables).
+    c: 2
+    k1: 15
+    k2: 10
 simulation:
   integrator: rk4
   dt: 0.001

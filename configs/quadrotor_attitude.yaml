@@ -1,7 +1,7 @@
 # Issue 13, a plant of n joints (the grammar: docs/multi_joint.md); results/quadrotor_attitude/.
 #
 # A quadrotor's roll, pitch and yaw regulated back to level from a set of attitude steps, by
-# the project's controllers with per-joint outputs. The plant
+# the project's five controllers (super-twisting last) with per-joint outputs. The plant
 # (ffntsm_cli/model/plants/quadrotor_attitude.py) is the rigid body in Z-Y-X Euler angles with
 # the rotors' gyroscopic torque, kinematics: full (body rates w = W(eta) eta', exact at every
 # attitude with |theta| < pi/2; small_angle, w = eta', is Bouabdallah's printed model). Inputs
@@ -80,6 +80,17 @@ controllers:
     gamma2: 2/3
     k: 2.1
     rho: 500
+  - type: super_twisting
+    label: super_twisting
+    source: user
+    note: "Levant; k1 = 15, k2 = 10 on every axis: Levant's condition for |d_i'| <= 7.6"
+    # Levant's (1998) condition k2 > C, k1^2 >= 4 C (k2 + C)/(k2 - C) holds for C up to
+    # super_twisting_rate_bound(15, 10) = 7.6 (ffntsm_cli/model/controllers/super_twisting.py);
+    # here |d_i'| = |0.9 cos(3t + ...)| <= 0.9. No settling-time bound: finite-time, not
+    # fixed-time (t_max nan in the tables).
+    c: 2
+    k1: 15
+    k2: 10
 simulation:
   integrator: rk4
   dt: 0.001

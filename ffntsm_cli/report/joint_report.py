@@ -66,6 +66,10 @@ TABLE3 = ["label", "controller", "source", "input", "tv", "effort", "effort_defi
           "window_end"]
 
 
+#: The ``assumption`` of a controller without a bound (super-twisting), as for one joint.
+NO_BOUND = "no settling-time bound: finite-time, not fixed-time (t_max nan)"
+
+
 def table_rows(experiment, joints, rows, assumption: str):
     """The rows of ``table2.csv`` and ``table3.csv`` (module docstring)."""
     m, n = experiment.metrics, len(joints)
@@ -73,16 +77,17 @@ def table_rows(experiment, joints, rows, assumption: str):
     t2, t3 = [], []
     for row in rows:
         head = {k: row.get(k) for k in ("label", "controller", "source")}
+        why = assumption if row.get("bound_formula") else NO_BOUND
         for j, joint in enumerate(joints):
             t2.append({**head, "joint": joint, **{k: row.get(f"{k}_{joint}") for k in (
                 "convergence_time", "first_entry_time", "last_exit_time", "t_max")},
                 "threshold": bands[j], "mode": m.mode, "norm": "",
-                "bound_formula": row.get("bound_formula"), "assumption": assumption})
+                "bound_formula": row.get("bound_formula"), "assumption": why})
         t2.append({**head, "joint": "all", **{k: row.get(k) for k in (
             "convergence_time", "first_entry_time", "last_exit_time", "t_max")},
             "threshold": m.threshold if not isinstance(m.threshold, list) else "per joint",
             "mode": m.mode, "norm": m.norm, "bound_formula": row.get("bound_formula"),
-            "assumption": assumption})
+            "assumption": why})
         window = m.window or (0.0, experiment.simulation.t_final)
         common = {"effort_definition": m.effort, "sample_step": m.sample_step or
                   experiment.simulation.dt, "window_start": window[0], "window_end": window[1]}
