@@ -83,6 +83,14 @@ controllers:
   k: 2.1
   rho: 500.0
   type: li
+- label: super_twisting
+  source: user
+  note: 'Levant; k1 = 15, k2 = 10 on every joint: Levant''s condition for |d_i''|
+    <= 7.6'
+  c: 2.0
+  k1: 15.0
+  k2: 10.0
+  type: super_twisting
 simulation:
   integrator: rk4
   dt: 0.001
