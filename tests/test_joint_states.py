@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 
 from ffntsm_cli.cli.main import app
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
-from ffntsm_cli.engine.multi_joint import simulate_joints
+from ffntsm_cli.engine.multi_joint import JointSimulationError, simulate_joints
 from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model.controllers.vector import joint_controllers
@@ -31,6 +31,7 @@ from ffntsm_cli.model.plants.quadrotor_attitude import QuadrotorAttitude, Quadro
 from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
 from ffntsm_cli.model.signals import Disturbance, Reference
 
+from .test_joint_kernels import PINCHED
 from .test_multi_joint import TwoPendulums, TwoPendulumsParams, pendulum
 
 ST = {"type": "super_twisting", "label": "st", "c": [2.0, 3.0], "k1": [15.0, 12.0],
@@ -167,3 +168,72 @@ def test_an_arm_file_runs_super_twisting_and_writes_v_per_joint(tmp_path):
         (row,) = list(csv.DictReader(fh))
     assert row["t_max"] == "nan" and row["t_max_q1"] == "nan" and row["bound_formula"] == ""
     assert row["status"] == "ok"
+
+
+@pytest.mark.parametrize("name", ["super_twisting", "proposed"])
+def test_continuous_control_is_the_single_joint_continuous_engine_joint_by_joint(name):
+    # control_update: continuous: u and dz at every RK4 stage, z one more RK4 state, as the
+    # one-joint engine (steps.advance_continuous)
+    plant = TwoPendulums(TwoPendulumsParams())
+    entry = ST if name == "super_twisting" else {"type": "proposed", "label": "p",
+                                                 "alpha1": [1.0, 2.0]}
+    vlaw = joint_controllers(entry, plant.joints)
+    refs = [Reference(r) for r in ("0.1*sin(2*t)", "0.2 - 0.1*cos(t)")]
+    dists = [Disturbance("0.3*sin(3*t) + 0.1*x1"), Disturbance("0.2*cos(t)*x2")]
+    x0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
+
+    def dist(t, q, dq):
+        return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
+                         for i, d in enumerate(dists)], axis=1)
+
+    opts = SimulationOptions(dt=1e-3, t_final=1.5, method="rk4", control_update="continuous",
+                             engine="numpy")
+    tr = simulate_joints(plant, vlaw, refs, x0, opts, dist)
+    sampled = simulate_joints(plant, vlaw, refs, x0, options(1.5), dist)
+    assert not np.array_equal(sampled.q, tr.q)  # a different scheme
+    x0 = np.array(x0)
+    for i, values in enumerate((plant.params.first, plant.params.second)):
+        one = simulate(pendulum(values), vlaw.controllers[i], refs[i], dists[i],
+                       x0[:, [i, 2 + i]], opts)
+        pairs = [(tr.q, one.x1), (tr.dq, one.x2), (tr.e1, one.e1), (tr.e2, one.e2),
+                 (tr.s, one.s), (tr.u, one.u)]
+        pairs += [(tr.state[k], one.state[k]) for k in vlaw.state_names]
+        for mine, theirs in pairs:
+            assert np.array_equal(mine[:, :, i], theirs), i
+
+
+@compiled
+def test_compiled_continuous_control_agrees_with_the_numpy_engine():
+    vlaw, refs, dist = arm_setup()
+    x0 = np.array([[1.0, -0.5, 0.5, 0.0], [0.2, 0.3, -0.1, 0.4]])
+    o = SimulationOptions(dt=1e-3, t_final=2.0, method="rk4", control_update="continuous",
+                          engine="kernel")
+    a = simulate_joints_compiled(ARM, vlaw, refs, x0, o, dist)
+    b = simulate_joints(ARM, vlaw, refs, x0, o.replace(engine="numpy"), dist)
+    assert a.info["engine"] == "kernel"
+    for f in ("q", "dq", "e1", "e2", "s", "u"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert np.max(np.abs(x - y)) <= 1e-9 * np.ptp(y), f
+    assert np.max(np.abs(a.state["v"] - b.state["v"])) <= 1e-9 * np.ptp(b.state["v"])
+    held = simulate_joints(ARM, vlaw, refs, x0, options(2.0), dist)
+    assert np.max(np.abs(held.state["v"] - b.state["v"])) > 1e-6  # not the sampled scheme
+
+
+@compiled
+def test_a_singular_gain_at_a_continuous_stage_is_the_same_fault_in_both_engines():
+    # B = diag(1, max(q1, 0)): q1 is driven through 0, so B turns singular; with continuous
+    # control the law meets it at an inner RK4 stage or at a sample, the same one in both
+    plant = PINCHED
+    vlaw = joint_controllers({"type": "super_twisting", "label": "pinch"}, plant.joints)
+    refs = [Reference("0.5 - t"), Reference("0")]
+    o = SimulationOptions(dt=1e-3, t_final=1.0, method="rk4", control_update="continuous",
+                          engine="numpy")
+    with pytest.raises(JointSimulationError) as numpy_err:
+        simulate_joints(plant, vlaw, refs, [0.5, 0.0, -1.0, 0.0], o)
+    with pytest.raises(JointSimulationError) as kernel_err:
+        simulate_joints_compiled(plant, vlaw, refs, [0.5, 0.0, -1.0, 0.0],
+                                 o.replace(engine="kernel"))
+    a, b = numpy_err.value, kernel_err.value
+    assert "input gain B(q) singular" in str(a) and "input gain B(q) singular" in str(b)
+    assert a.t == b.t and 0.0 < a.t < 1.0
+    assert str(a) == str(b)  # the same stage, state and words

@@ -306,9 +306,6 @@ def joint_experiment_model():
             if sim.integrator not in ("rk4", "euler"):
                 problems.append((("simulation", "integrator"), "the n-joint engine runs rk4 "
                                  "or euler (adaptive: one joint only, yet)"))
-            if sim.control_update != "sampled":
-                problems.append((("simulation", "control_update"), "the n-joint engine runs "
-                                 "control_update: sampled"))
             if sim.record_every != 1:
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))

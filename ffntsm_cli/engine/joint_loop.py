@@ -32,7 +32,9 @@ joint with ``f = F_i``, ``b = 1``, the solve of ``B u = v`` (:func:`joint_solve`
 elimination of :func:`ffntsm_cli.model.controllers.vector.solve` on one system), ``F + B u +
 d`` with ``B u`` summed in joint order, RK4 with ``u`` held (or Euler), a controller state
 ``z_{k+1} = z_k + dt dz_k`` (``dz`` held with ``u``, the sampled controller of
-:mod:`ffntsm_cli.engine.loop`), and the checks of
+:mod:`ffntsm_cli.engine.loop`), or for ``RK4_CONTINUOUS`` the law, the solve and ``dz`` at
+every RK4 stage (:func:`joint_stage`, the references at ``(k + 1/2) dt`` in ``rh, drh,
+ddrh``) with ``z`` one more RK4 state, and the checks of
 each step in the numpy engine's order (the *phase* of a fault: 0 the state after a step, 1
 a singular ``B`` at a sample, 2 the sample's state and input). A fault stops its trajectory
 only and is written into its row of ``faults``: ``[code, t, phase, pivot, det B, q..., q'...]``.
@@ -53,6 +55,7 @@ from ffntsm_cli.engine.steps import (
     NAN_INPUT,
     NAN_STATE,
     OK,
+    RK4_CONTINUOUS,
 )
 
 #: Entries of a fault row before the state: code, time, phase, smallest pivot, det B.
@@ -62,7 +65,8 @@ NSUM = 20
 #: The kernel counts its steps done and reads the abort flag every this many steps.
 TICK = 4096
 #: The functions a generated module holds, in this order (the last is its cached entry).
-FUNCTIONS = ("joint_solve", "joint_accel", "joint_code", "joint_stop", "joint_run", "drive")
+FUNCTIONS = ("joint_solve", "joint_accel", "joint_stage", "joint_code", "joint_stop",
+             "joint_run", "drive")
 
 # The names the generated module defines (module docstring); unused placeholders here.
 NJ = NP = NQ = NZ = 0
@@ -120,6 +124,28 @@ def joint_accel(p, t, q, dq, u, F, B, d, out):
         out[i] = F[i] + bu + d[i]
 
 
+def joint_stage(p, lp, t, q, dq, r, dr, ddr, k, z, F, B, v, s, A, xw, u, dz, d, out):
+    """The controller and ``out = q''`` at an inner RK4 stage ``(t, q, q', z)`` of
+    ``control_update: continuous`` (reference column ``k`` of ``r, dr, ddr``): the law per
+    joint, the solve of ``B u = v``, ``F + B u + d``, each joint's ``dz``. Returns ``(bad,
+    pivot, det)``, ``bad`` a singular ``B`` (the check of a sample)."""
+    terms_into(p, t, q, dq, F, B)
+    laws_into(lp, t, q, dq, r, dr, ddr, k, F, v, s, z, dz)
+    pivot, det = joint_solve(B, v, A, xw, u)
+    scale, nan_b = 1.0, False
+    for a in range(NJ):
+        for b in range(NJ):
+            nan_b = nan_b or np.isnan(B[a, b])
+            scale = max(scale, np.abs(B[a, b]))
+    dist_into(t, q, dq, d)
+    for a in range(NJ):
+        bu = B[a, 0] * u[0]
+        for b in range(1, NJ):
+            bu = bu + B[a, b] * u[b]
+        out[a] = F[a] + bu + d[a]
+    return nan_b or not pivot >= B_MIN * scale, pivot, det
+
+
 def joint_code(p, q, dq, u):
     """The first fault that applies over all joints (NaN/Inf state, non-finite input,
     blow-up, outside the valid region), or ``OK``: :func:`ffntsm_cli.engine.steps.fault_code`
@@ -148,11 +174,12 @@ def joint_stop(fault, code, t, phase, pivot, det, q, dq):
         fault[5 + NJ + j] = dq[j]
 
 
-def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo, j_hi,
-              stride, acc, final, fault, abort, done):
+def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
+              threshold, j_lo, j_hi, stride, acc, final, fault, abort, done):
     """Trajectory ``i`` of the batch ``x0`` over ``n`` steps of ``dt``: its record
     ``rec[i]`` (``(6 + NZ, NJ, n + 1)``: ``q, q', e1, e2, s, u`` and the controller states,
-    ``Z0`` (NJ, NZ) at the start) or its running summaries
+    ``Z0`` (NJ, NZ) at the start; ``rh, drh, ddrh``: the references at ``(k + 1/2) dt`` for
+    ``RK4_CONTINUOUS``) or its running summaries
     ``acc[i]`` (``(NJ + 1, NSUM)``, module docstring; samples ``j_lo..j_hi`` by ``stride``
     count for TV and effort), its last recorded ``(q, q')`` in ``final[i]`` and its fault in
     ``fault[i]``. ``LP``: the law's parameters, a row per joint; ``p``: the plant's."""
@@ -161,6 +188,9 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshol
                            np.empty(NJ), np.empty(NJ), np.empty(NJ))
     A, xw, zero = np.empty((NJ, NJ)), np.empty(NJ), np.zeros(NJ)
     z, dz = np.empty((NJ, NZ)), np.zeros((NJ, NZ))
+    zs, dzb, dzc, dzd = (np.zeros((NJ, NZ)), np.zeros((NJ, NZ)), np.zeros((NJ, NZ)),
+                         np.zeros((NJ, NZ)))
+    us = np.empty(NJ)
     for j in range(NJ):
         for c in range(NZ):
             z[j, c] = Z0[j, c]
@@ -228,7 +258,7 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshol
         if scheme == EULER:
             for j in range(NJ):
                 y1[j], y2[j] = y1[j] + dt * y2[j], y2[j] + dt * g2[j]
-        else:  # RK4, u held: the stages of simulate_joints
+        elif scheme != RK4_CONTINUOUS:  # RK4, u held: the stages of simulate_joints
             th = t + h
             for j in range(NJ):
                 s1[j], s2[j] = y1[j] + h * y2[j], y2[j] + h * g2[j]
@@ -245,9 +275,48 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshol
                 b1 = y2[j] + h * g2[j]
                 y1[j], y2[j] = (y1[j] + dt / 6 * (y2[j] + 2 * b1 + 2 * c1[j] + s2[j]),
                                 y2[j] + dt / 6 * (g2[j] + 2 * b2[j] + 2 * c2[j] + d2[j]))
-        for j in range(NJ):
-            for c in range(NZ):
-                z[j, c] = z[j, c] + dt * dz[j, c]  # dz held with u
+        else:  # RK4, u and dz at every stage, z one more RK4 state (steps.advance_continuous)
+            th = t + h
+            for j in range(NJ):
+                s1[j], s2[j] = y1[j] + h * y2[j], y2[j] + h * g2[j]
+                for c in range(NZ):
+                    zs[j, c] = z[j, c] + h * dz[j, c]
+            bad, pivot, det = joint_stage(p, lp, th, s1, s2, rh, drh, ddrh, k, zs, F, B, v, s,
+                                          A, xw, us, dzb, d, b2)  # stage b: (s2, b2)
+            if bad:
+                joint_stop(fi, GAIN_VANISHED, th, 1, pivot, det, s1, s2)
+                break
+            for j in range(NJ):
+                c1[j] = s2[j]
+                s1[j], s2[j] = y1[j] + h * c1[j], y2[j] + h * b2[j]
+                for c in range(NZ):
+                    zs[j, c] = z[j, c] + h * dzb[j, c]
+            bad, pivot, det = joint_stage(p, lp, th, s1, s2, rh, drh, ddrh, k, zs, F, B, v, s,
+                                          A, xw, us, dzc, d, c2)  # stage c: (s2, c2)
+            if bad:
+                joint_stop(fi, GAIN_VANISHED, th, 1, pivot, det, s1, s2)
+                break
+            for j in range(NJ):
+                c1[j] = s2[j]
+                s1[j], s2[j] = y1[j] + dt * s2[j], y2[j] + dt * c2[j]
+                for c in range(NZ):
+                    zs[j, c] = z[j, c] + dt * dzc[j, c]
+            bad, pivot, det = joint_stage(p, lp, t + dt, s1, s2, r, dr, ddr, k + 1, zs, F, B, v,
+                                          s, A, xw, us, dzd, d, d2)  # stage d: (s2, d2)
+            if bad:
+                joint_stop(fi, GAIN_VANISHED, t + dt, 1, pivot, det, s1, s2)
+                break
+            for j in range(NJ):
+                b1 = y2[j] + h * g2[j]
+                y1[j], y2[j] = (y1[j] + dt / 6 * (y2[j] + 2 * b1 + 2 * c1[j] + s2[j]),
+                                y2[j] + dt / 6 * (g2[j] + 2 * b2[j] + 2 * c2[j] + d2[j]))
+                for c in range(NZ):
+                    z[j, c] = z[j, c] + dt / 6 * (dz[j, c] + 2 * dzb[j, c] + 2 * dzc[j, c]
+                                                  + dzd[j, c])
+        if scheme != RK4_CONTINUOUS:
+            for j in range(NJ):
+                for c in range(NZ):
+                    z[j, c] = z[j, c] + dt * dz[j, c]  # dz held with u
         code = joint_code(p, y1, y2, zero)
         if code != OK:
             joint_stop(fi, code, t + dt, 0, np.nan, np.nan, y1, y2)
@@ -260,8 +329,8 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshol
             final[i, j], final[i, NJ + j] = y1[j], y2[j]
 
 
-def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo,
-          j_hi, stride, acc, final, fault, abort, done):
+def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
+          threshold, j_lo, j_hi, stride, acc, final, fault, abort, done):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`joint_run` each, with
     the plant's parameters ``P`` as a tuple of ``NQ`` floats, ``Z0`` the controller's initial
     states (NJ, NZ); ``done[0]`` counts the steps
@@ -270,6 +339,6 @@ def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, dt, n, scheme, record, rec, thresho
     p = to_fixed_tuple(P, NQ)
     for i in range(i0, i1):
         before = done[0]
-        joint_run(LP, p, Z0, i, x0, r, dr, ddr, dt, n, scheme, record, rec, threshold, j_lo,
-                  j_hi, stride, acc, final, fault, abort, done)
+        joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
+                  threshold, j_lo, j_hi, stride, acc, final, fault, abort, done)
         done[0] = before + n + 1

@@ -3,7 +3,9 @@
 The plant is ``q'' = F(q, q') + B(q) u + d`` (:class:`ffntsm_cli.model.plants.joints.JointPlant`)
 and the controller a built-in law per joint (:mod:`ffntsm_cli.model.controllers.vector`,
 eq. (33) in vector form, a dense solve of ``B u = v`` per step). :func:`simulate_joints` runs
-RK4 with sampled control (``u`` computed at ``t_k = k dt`` and held over ``[t_k, t_k + dt)``)
+RK4 with sampled control (``u`` computed at ``t_k = k dt`` and held over ``[t_k, t_k + dt)``),
+RK4 with continuous control (``u`` computed at every RK4 stage, the references at the stage
+times, as the one-joint ``RK4_CONTINUOUS``: :func:`ffntsm_cli.engine.steps.advance_continuous`)
 or explicit Euler, on a batch of initial states, and records ``t, q, q', q_d, e, s, u`` per
 joint at every step. It is written beside the single-joint engine
 (:mod:`ffntsm_cli.engine.loop`, :mod:`ffntsm_cli.engine.steps`) with the same operations in
@@ -20,14 +22,15 @@ the time and the state of every joint (of the first trajectory that failed).
 A controller with states (super-twisting's ``v``: ``VectorLaw.state_names``) carries them per
 trajectory and joint, ``z`` of shape ``(N, n, nz)`` from ``VectorLaw.z0``, each joint's law
 called with its own ``z`` and returning its ``dz`` (the same scalar law as for n = 1). As in
-the one-joint engine with ``control_update: sampled`` (:mod:`ffntsm_cli.engine.loop`), the
-controller is a discrete-time system on the sample clock: ``dz`` is evaluated with ``u`` at
-``t_k`` and held over the step, ``z_{k+1} = z_k + dt dz_k`` (RK4 and Euler alike). The record
+the one-joint engine (:mod:`ffntsm_cli.engine.loop`): with ``control_update: sampled`` the
+controller is a discrete-time system on the sample clock, ``dz`` evaluated with ``u`` at
+``t_k`` and held over the step, ``z_{k+1} = z_k + dt dz_k`` (RK4 and Euler alike); with
+``continuous`` (RK4) ``z`` is one more part of the RK4 state, its stages going into the law
+with the plant's, ``z_{k+1} = z_k + dt/6 (dz_a + 2 dz_b + 2 dz_c + dz_d)``. A singular ``B`` at
+an inner stage is a fault at that stage's time and state. The record
 holds ``z_k`` at every sample (``JointTrajectory.state[name]``, shape ``(K, N, n)``).
 
-Not yet (docs/multi_joint.md): ``control_update: continuous`` (for stateful laws that would make
-``z`` one more RK4 state, as the one-joint engine does), the adaptive integrator, a nominal
-model apart from the plant.
+Not yet (docs/multi_joint.md): the adaptive integrator, a nominal model apart from the plant.
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ from ffntsm_cli.engine.steps import (
     GAIN_VANISHED,
     OK,
     RK4,
+    RK4_CONTINUOUS,
     fault_reason,
     scheme_code,
 )
@@ -98,9 +102,10 @@ class JointTrajectory:
     state: dict = field(default_factory=dict)
 
 
-def _references(references, n_steps, dt):
-    """Each joint's ``(q_d, q_d', q_d'')`` at ``k dt``, ``k = 0..n_steps``: arrays (n, K)."""
-    times = (np.arange(n_steps + 1) + 0.0) * dt
+def _references(references, n_steps, dt, offset=0.0):
+    """Each joint's ``(q_d, q_d', q_d'')`` at ``(k + offset) dt``, ``k = 0..n_steps``: arrays
+    (n, K)."""
+    times = (np.arange(n_steps + 1) + offset) * dt
     grids = [[np.array(np.broadcast_to(v, (n_steps + 1,)), dtype=float) for v in ref(times)]
              for ref in references]
     return tuple(np.array([g[c] for g in grids]) for c in range(3))
@@ -143,8 +148,10 @@ def checked_call(plant, vlaw: VectorLaw, references, x0, options: SimulationOpti
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     if x0.shape[1] != 2 * n:
         raise FfntsmError(f"x0 must have shape (N, {2 * n}), got {x0.shape}")
-    if options.method not in ("rk4", "euler") or options.control_update != "sampled":
-        raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled")
+    if options.method not in ("rk4", "euler") or options.control_update not in (
+            "sampled", "continuous"):
+        raise FfntsmError("the n-joint engine runs rk4 or euler with control_update: sampled "
+                          "or continuous")
     scheme = scheme_code(options.method, options.control_update)
     return n, x0, scheme
 
@@ -167,7 +174,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
         Initial states ``(q_1..q_n, q'_1..q'_n)``.
     options : SimulationOptions
         ``dt``, ``t_final``, ``method`` (``rk4`` or ``euler``) and ``control_update``
-        (``sampled``); a record at every step.
+        (``sampled`` or ``continuous``); a record at every step.
     disturbance : callable, optional
         ``d(t, q, q') -> (N, n)`` array, an acceleration on each joint; default none.
 
@@ -186,6 +193,8 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     dist = _zero if disturbance is None else disturbance
     dt, steps = options.dt, options.steps
     r, dr, ddr = _references(references, steps, dt)
+    if scheme == RK4_CONTINUOUS:
+        rh, drh, ddrh = _references(references, steps, dt, 0.5)
     N = x0.shape[0]
     y1, y2 = x0[:, :n].copy(), x0[:, n:].copy()
     K = steps + 1
@@ -208,23 +217,29 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
         if np.any(code != OK):
             fail(code, t, a, b, code != OK)
 
+    def control(t, a, b, rk, drk, ddrk, zs):
+        """``(F, B, u, s, dz)`` at ``(t, q, q', z)``; a singular ``B`` is a fault."""
+        F, B = plant.drift_gain(a, b)
+        dz = None
+        if nz:
+            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, F, B, zs)
+        else:
+            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, F, B)
+        scale = np.maximum(1.0, np.max(np.abs(B).reshape(N, -1), axis=1))
+        singular = ~(pivot >= B_MIN * scale)
+        if singular.any():
+            i = int(np.argmax(singular))
+            fail(np.full(N, GAIN_VANISHED), t, a, b, singular,
+                 f"input gain B(q) singular (det B = {det[i]:.3g}, smallest pivot "
+                 f"{pivot[i]:.3g} < {B_MIN:g} max(1, max|B_ij|))")
+        return F, B, u, s, dz
+
     check(0.0, y1, y2, np.zeros_like(y1))
     with np.errstate(all="ignore"):
         for k in range(steps + 1):
             t = k * dt
-            F, B = plant.drift_gain(y1, y2)
             rk, drk, ddrk = r[:, k], dr[:, k], ddr[:, k]
-            if nz:
-                u, s, pivot, det, dz = vector_control(vlaw, t, y1, y2, rk, drk, ddrk, F, B, z)
-            else:
-                u, s, pivot, det = vector_control(vlaw, t, y1, y2, rk, drk, ddrk, F, B)
-            scale = np.maximum(1.0, np.max(np.abs(B).reshape(N, -1), axis=1))
-            singular = ~(pivot >= B_MIN * scale)
-            if singular.any():
-                i = int(np.argmax(singular))
-                fail(np.full(N, GAIN_VANISHED), t, y1, y2, singular,
-                     f"input gain B(q) singular (det B = {det[i]:.3g}, smallest pivot "
-                     f"{pivot[i]:.3g} < {B_MIN:g} max(1, max|B_ij|))")
+            F, B, u, s, dz = control(t, y1, y2, rk, drk, ddrk, z)
             g1, g2 = y2, _accel(F, B, u, dist(t, y1, y2))
             check(t, y1, g1, u)
             rec["q"][k], rec["dq"][k] = y1, g1
@@ -234,19 +249,38 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
                 rec_z[k] = z
             if k == steps:
                 break
+            h = 0.5 * dt
+            th = t + h
             if scheme == EULER:
                 y1, y2 = y1 + dt * g1, y2 + dt * g2
-            else:
-                assert scheme == RK4
-                h = 0.5 * dt
-                th = t + h
+            elif scheme == RK4:
                 b1, b2 = _rate(plant, dist, th, y1 + h * g1, y2 + h * g2, u)
                 c1, c2 = _rate(plant, dist, th, y1 + h * b1, y2 + h * b2, u)
                 d1, d2 = _rate(plant, dist, t + dt, y1 + dt * c1, y2 + dt * c2, u)
                 y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
                           y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
-            if nz:
-                z = z + dt * dz  # dz held with u (module docstring)
+            if scheme != RK4_CONTINUOUS:
+                if nz:
+                    z = z + dt * dz  # dz held with u (module docstring)
+            else:  # u and dz at every stage, z one more RK4 state (steps.advance_continuous)
+                half = rh[:, k], drh[:, k], ddrh[:, k]
+                s1, s2 = y1 + h * g1, y2 + h * g2
+                zs = z + h * dz if nz else None
+                F, B, ub, _, dzb = control(th, s1, s2, *half, zs)
+                b1, b2 = s2, _accel(F, B, ub, dist(th, s1, s2))
+                s1, s2 = y1 + h * b1, y2 + h * b2
+                zs = z + h * dzb if nz else None
+                F, B, uc, _, dzc = control(th, s1, s2, *half, zs)
+                c1, c2 = s2, _accel(F, B, uc, dist(th, s1, s2))
+                s1, s2 = y1 + dt * c1, y2 + dt * c2
+                zs = z + dt * dzc if nz else None
+                F, B, ud, _, dzd = control(t + dt, s1, s2, r[:, k + 1], dr[:, k + 1],
+                                           ddr[:, k + 1], zs)
+                d1, d2 = s2, _accel(F, B, ud, dist(t + dt, s1, s2))
+                y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
+                          y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
+                if nz:
+                    z = z + dt / 6 * (dz + 2 * dzb + 2 * dzc + dzd)
             check(t + dt, y1, y2, np.zeros_like(y1))
     state = {name: rec_z[..., c] for c, name in enumerate(vlaw.state_names)}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
