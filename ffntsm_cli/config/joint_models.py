@@ -215,9 +215,6 @@ def resolve_controller(entry: dict, index: int, joints) -> tuple[dict | None, li
         return None, problems
     controller = registry.create(registry.CONTROLLERS, model.model_validate(
         {k: (v[0] if isinstance(v, list) else v) for k, v in entry.items()}))
-    if controller.state_names:
-        return None, [(base + ("type",), f"{name} has controller states "
-                       f"({', '.join(controller.state_names)}): not supported on n joints yet")]
     if controller.kernel() is None:
         return None, [(base + ("type",), f"{name} has no pure law: not supported on n joints")]
     resolved = {}
@@ -334,9 +331,6 @@ def joint_experiment_model():
             if sim.integrator not in ("rk4", "euler"):
                 problems.append((("simulation", "integrator"), "the n-joint engine runs rk4 "
                                  "or euler (adaptive: one joint only, yet)"))
-            if sim.control_update != "sampled":
-                problems.append((("simulation", "control_update"), "the n-joint engine runs "
-                                 "control_update: sampled"))
             if sim.record_every != 1:
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))

@@ -1,7 +1,8 @@
 """The files of an n-joint run (issue 13): time series, Table 2/3-style tables, figures.
 
 * ``timeseries/<label>.csv``: ``t``, then per joint ``<j>, d<j>, <j>_d, e1_<j>, e2_<j>,
-  s_<j>``, then the inputs ``u1 .. un``;
+  s_<j>``, then the inputs ``u1 .. un``, then a stateful controller's states per joint
+  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``);
 * ``table2.csv``: the convergence times (Table 2's columns) of every controller per joint and
   for the whole plant (``joint: all``, the norm ``|e|`` of ``metrics.norm``), with each
   joint's bound and the overall one (the largest) and the assumption they rest on;
@@ -50,6 +51,9 @@ def write_joint_timeseries(path, traj) -> None:
                  traj.e2[:, 0, j], traj.s[:, 0, j]]
     cols += list(input_names(len(traj.joints)))
     data += [traj.u[:, 0, j] for j in range(len(traj.joints))]
+    for state, values in getattr(traj, "state", {}).items():
+        cols += [f"{state}_{name}" for name in traj.joints]
+        data += [values[:, 0, j] for j in range(len(traj.joints))]
     lines = [",".join(cols)] + [",".join(map(repr, r)) for r in np.column_stack(data).tolist()]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
@@ -62,6 +66,10 @@ TABLE3 = ["label", "controller", "source", "input", "tv", "effort", "effort_defi
           "window_end"]
 
 
+#: The ``assumption`` of a controller without a bound (super-twisting), as for one joint.
+NO_BOUND = "no settling-time bound: finite-time, not fixed-time (t_max nan)"
+
+
 def table_rows(experiment, joints, rows, assumption: str):
     """The rows of ``table2.csv`` and ``table3.csv`` (module docstring)."""
     m, n = experiment.metrics, len(joints)
@@ -69,16 +77,17 @@ def table_rows(experiment, joints, rows, assumption: str):
     t2, t3 = [], []
     for row in rows:
         head = {k: row.get(k) for k in ("label", "controller", "source")}
+        why = assumption if row.get("bound_formula") else NO_BOUND
         for j, joint in enumerate(joints):
             t2.append({**head, "joint": joint, **{k: row.get(f"{k}_{joint}") for k in (
                 "convergence_time", "first_entry_time", "last_exit_time", "t_max")},
                 "threshold": bands[j], "mode": m.mode, "norm": "",
-                "bound_formula": row.get("bound_formula"), "assumption": assumption})
+                "bound_formula": row.get("bound_formula"), "assumption": why})
         t2.append({**head, "joint": "all", **{k: row.get(k) for k in (
             "convergence_time", "first_entry_time", "last_exit_time", "t_max")},
             "threshold": m.threshold if not isinstance(m.threshold, list) else "per joint",
             "mode": m.mode, "norm": m.norm, "bound_formula": row.get("bound_formula"),
-            "assumption": assumption})
+            "assumption": why})
         window = m.window or (0.0, experiment.simulation.t_final)
         common = {"effort_definition": m.effort, "sample_step": m.sample_step or
                   experiment.simulation.dt, "window_start": window[0], "window_end": window[1]}
@@ -105,8 +114,14 @@ def tables_markdown(experiment, t2, t3, assumption: str) -> str:
     c3 = ["label", "input", "tv", "effort", "max_abs_u"]
     lines = [f"# {experiment.name}: Tables 2 and 3 per joint", "",
              f"Convergence: {experiment.metrics.mode} of |e1_i| <= threshold per joint; "
-             f"`all`: of |e| ({experiment.metrics.norm} norm). Bounds: {assumption}.", "",
-             "## Table 2: convergence time (s) and bound", ""]
+             f"`all`: of |e| ({experiment.metrics.norm} norm). Bounds: {assumption}.", ""]
+    unbounded = list(dict.fromkeys(r["label"] for r in t2 if r.get("joint") == "all"
+                                   and not r.get("bound_formula")))
+    if unbounded:
+        lines += [f"No bound (t_max nan) for {', '.join(unbounded)}: the theory gives none "
+                  "independent of the initial state (super-twisting: finite-time, not "
+                  "fixed-time), as for one joint.", ""]
+    lines += ["## Table 2: convergence time (s) and bound", ""]
     lines += md_table(c2, [[_cell(r[c]) for c in c2] for r in t2])
     lines += ["", f"## Table 3: TV (41) and effort ({experiment.metrics.effort}), per input "
               "and summed", ""]
