@@ -86,9 +86,9 @@ def as_nlsys(controller, plant, *, name: str | None = None):
     if plant_.first_order:
         raise ValueError(f"as_nlsys: plant {type(plant_).__name__} is first order; the "
                          "controller's inputs are those of a second-order plant")
-    if ctrl.state_names:
+    if ctrl.carried_state_names:
         raise ValueError(f"as_nlsys: controller '{ctrl.label}' carries the states "
-                         f"{', '.join(ctrl.state_names)}; the system built here has none "
+                         f"{', '.join(ctrl.carried_state_names)}; the system built here has none "
                          "(simulate it with ffntsm's engine)")
 
     def output(t, x, inputs, params):

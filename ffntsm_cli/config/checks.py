@@ -137,16 +137,25 @@ def _model_problems(experiment) -> list[tuple[tuple, str]]:
 
 
 def _stateful_problems(experiment) -> list[tuple[tuple, str]]:
-    """A controller with a state (super_twisting) runs on rk4 or euler only."""
-    if experiment.simulation.integrator != "adaptive":
-        return []
+    """A controller's states as the engine carries them (one initial value per name, the
+    discrete ones named apart: :func:`~ffntsm_cli.engine.parameters.controller_state`,
+    :func:`~ffntsm_cli.engine.parameters.discrete_state`); a controller with a state
+    (super_twisting) runs on rk4 or euler only."""
+    from ffntsm_cli.engine.parameters import controller_state, discrete_state
+
+    adaptive = experiment.simulation.integrator == "adaptive"
     problems = []
     for i, c in enumerate(experiment.controllers):
         ctrl = registry.create(registry.CONTROLLERS, c)
-        if ctrl.state_names:
+        for states in (controller_state, discrete_state):
+            try:
+                states(ctrl, 1)
+            except ValueError as exc:
+                problems.append((("controllers", i, "type"), str(exc)))
+        if adaptive and ctrl.carried_state_names:
             problems.append((("simulation", "integrator"),
                              f"controllers[{i}] ({c.type} {c.label!r}) carries a state "
-                             f"{tuple(ctrl.state_names)}: it runs on rk4 or euler, not "
+                             f"{tuple(ctrl.carried_state_names)}: it runs on rk4 or euler, not "
                              f"adaptive"))
     return problems
 

@@ -3,9 +3,9 @@
 
 These functions run compiled only, inside the module :mod:`ffntsm_cli.engine.kernels` generates
 for each (law, plant, disturbance); there the plugin's functions and the engine's callables
-are globals, and ``NP``, ``NQ``, ``NZ``, ``NM``, ``NE`` (the lengths of the law's and the
+are globals, and ``NP``, ``NQ``, ``NZ``, ``NM``, ``NE``, ``ND`` (the lengths of the law's and the
 plant's parameter vectors, of the controller state, of the nominal model's vector and of the
-named constants of the disturbance) and numba's
+named constants of the disturbance, of the discrete state) and numba's
 ``to_fixed_tuple`` are defined.
 """
 
@@ -24,18 +24,20 @@ TICK = 4096
 
 @jitable
 def kernel_point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y1, y2, r,
-                 dr, ddr, fault):
+                 dr, ddr, fault, zd, discrete, ts):
     """:func:`ffntsm_cli.engine.steps.point` with the check of ``b``: a vanishing gain is
-    written into ``fault`` (``[code, t, x1, x2, b]``) unless a fault is there already."""
-    u, s, f, b, v, dz = point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch,
-                              t, y1, y2, r, dr, ddr)
+    written into ``fault`` (``[code, t, x1, x2, b]``) unless a fault is there already.
+    Returns what ``point`` does (``zn`` seventh for a ``discrete`` law)."""
+    res = point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y1, y2, r,
+                dr, ddr, zd, discrete, ts)
+    b = res[3]
     if np.abs(b) < B_MIN and fault[0] == OK:
         fault[0] = GAIN_VANISHED
         fault[1] = t
         fault[2] = y1
-        fault[3] = v
+        fault[3] = res[4]
         fault[4] = b
-    return u, s, f, b, v, dz
+    return res
 
 
 @jitable
@@ -72,17 +74,18 @@ def kernel_tick(fault, abort, done, k, t, y1, y2):
 
 @jitable
 def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-          mismatch, realistic, P, Q, M, E, index, Z, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n,
-          scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, abort, done, act,
-          period, delay, sen, seed, tid):
+          discrete, mismatch, realistic, P, Q, M, E, index, Z, ZD, x0, i0, i1, r, dr, ddr, rh,
+          drh, ddrh, dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, abort,
+          done, act, period, delay, sen, seed, tid):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`ffntsm_cli.engine.loop.run`
     each (``rec``, ``out``: as there), with row ``index[i]`` of the parameter block ``P, Q``
     and row ``i`` of the controller state ``Z`` as tuples of ``NP``, ``NQ`` and ``NZ`` floats
     (values, not arrays: no reference counting in the inner calls; the generated module fixes
     the three lengths), and row ``index[i]`` of the nominal model's block ``M`` as ``NM``
     floats (``NM = 0`` without a mismatch), and row ``index[i]`` of ``E``, the named constants
-    of the disturbance, as ``NE`` floats ``w`` (``NE = 0`` without them). ``abort[0] != 0``
-    stops the loop (checked before each trajectory and every :data:`TICK` steps);
+    of the disturbance, as ``NE`` floats ``w`` (``NE = 0`` without them), and row ``i`` of
+    ``ZD``, the initial discrete state, as ``ND`` floats ``zd`` (``discrete``: ``ND > 0``).
+    ``abort[0] != 0`` stops the loop (checked before each trajectory and every :data:`TICK` steps);
     ``done[0]`` counts the steps taken.
     ``realistic``, ``act``, ``period``, ``delay``: the sampling, delay and actuator
     (:mod:`ffntsm_cli.engine.realistic`; one delay line, reset per trajectory); ``sen``,
@@ -100,8 +103,9 @@ def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, s
         p, q, z = to_fixed_tuple(P[g], NP), to_fixed_tuple(Q[g], NQ), to_fixed_tuple(Z[i], NZ)  # noqa: F821
         qm = to_fixed_tuple(M[g], NM)  # noqa: F821
         w = to_fixed_tuple(E[g], NE)  # noqa: F821
+        zd = to_fixed_tuple(ZD[i], ND)  # noqa: F821
         run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-            mismatch, realistic, p, q, qm, z, w, i, x0[i, 0], x0[i, 1], r, dr, ddr, rh, drh, ddrh,
-            dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort,
-            done, TICK - 1, act, period, delay, line, sen, seed[i], tid[i])
+            discrete, mismatch, realistic, p, q, qm, z, zd, w, i, x0[i, 0], x0[i, 1], r, dr, ddr,
+            rh, drh, ddrh, dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out,
+            fault, abort, done, TICK - 1, act, period, delay, line, sen, seed[i], tid[i])
         done[0] = before + n + 1

@@ -25,7 +25,7 @@ INLINE_STEPS = 400_000
 
 def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, record, rec, threshold,
             selection, *, n_threads=None, progress=None, i_range=None, model_rows=None,
-            expression_rows=None, control=None, sensor=None):
+            expression_rows=None, control=None, sensor=None, discrete_state=None):
     """Run a kernel over the batch ``x0`` on a thread pool; returns ``out`` (:data:`OUT_FIELDS`).
 
     Parameters
@@ -69,6 +69,10 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
         ``(sen, seed, tid)``: the sensor vector, the noise seed (one for all, or one per
         trajectory) and each trajectory's index in the run
         (:func:`ffntsm_cli.engine.realistic.measure`; default: no sensor, ``0..N-1``).
+    discrete_state : ndarray, shape (N, nd), optional
+        The controller's initial discrete state, for a kernel loaded with ``nd`` discrete
+        states (:func:`ffntsm_cli.engine.parameters.discrete_state`); default none
+        (``(N, 0)``).
 
     Returns
     -------
@@ -94,8 +98,9 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
     done = np.zeros(n_chunks, np.int64)
     M = np.zeros((np.shape(P)[0], 0)) if model_rows is None else model_rows
     E = np.zeros((np.shape(P)[0], 0)) if expression_rows is None else expression_rows
+    ZD = np.zeros((max(total, 1), 0)) if discrete_state is None else discrete_state
     args = (arr(P, np.float64), arr(Q, np.float64), arr(M, np.float64), arr(E, np.float64),
-            arr(index, np.int64), arr(Z, np.float64), x0)
+            arr(index, np.int64), arr(Z, np.float64), arr(ZD, np.float64), x0)
     tail = (r, dr, ddr, rh, drh, ddrh, float(dt), int(n), int(scheme), int(every), bool(record),
             rec, float(threshold), j_lo, j_hi, stride, out)
     period, delay, act = (1, 0, actuator.actuator_vector()) if control is None else control

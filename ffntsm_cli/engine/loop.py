@@ -12,7 +12,8 @@ What differs between the two is passed in as callables, besides the plugin's (``
 ``terms``, ``valid``, ``dist``, see :mod:`ffntsm_cli.engine.steps`):
 
 * ``point_at(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y1, y2, r,
-  dr, ddr, fault)``: :func:`ffntsm_cli.engine.steps.point` with the check of the input gain;
+  dr, ddr, fault, zd, discrete, ts)``: :func:`ffntsm_cli.engine.steps.point` with the check
+  of the input gain;
 * ``check(fault, code, t, y1, y2) -> bool``: a fault code found at ``(t, y1, y2)``. The
   kernel writes it into ``fault`` (``[code, t, x1, x2, b]``) unless one is there already and
   says to stop; the numpy loop marks the trajectories (or raises, with a record) and goes on
@@ -35,6 +36,15 @@ integrated with the plant's state, and recorded (``rec[i, 6 + c]``, after
   ``z_{k+1} = z_k + dt dz_k``: the exact integral of the held derivative (which any RK
   scheme gives), not a re-evaluation of the law at the inner stages.
 
+A controller with discrete states (``discrete``: ``zd``, a tuple of one value per
+:attr:`~ffntsm_cli.model.controllers.base.Controller.discrete_state_names`) has its law
+return, at each control sample, the discrete state of the next one (``zn``,
+:func:`ffntsm_cli.engine.steps.point`, with the control period ``h``): ``zd`` takes that
+value at the next sample and is held in between (also at the inner stages of the continuous
+scheme), so at sample ``m`` the law sees ``zd_m``. Every step is a sample without a control
+period. ``zd`` is recorded after ``z`` (``rec[i, 6 + len(z) + c]``). Without discrete states
+``discrete`` is false and ``zd`` the empty tuple (pruned, as ``stateful``).
+
 For a stateless controller ``stateful`` is false (a constant of the kernel module, where
 numba prunes these branches): its loop is the one it was, with ``z`` the empty tuple.
 
@@ -48,12 +58,13 @@ Without a mismatch ``mterms`` is never called and the loop is the one without a 
 samples and the actuator ``act`` (:mod:`ffntsm_cli.engine.realistic`), held over the period;
 between samples the loop holds the command, ``s``, ``dz`` and the applied input and
 evaluates only the plant's terms (no law, no check of ``b``). The applied input is recorded
-at ``rec[i, 6 + len(z)]``. With a sensor (``sen[0] != 0``) the law sees, at each sample, the
-measured state ``(ym1, ym2)`` of :func:`ffntsm_cli.engine.realistic.measure` in place of the
-true one (the plant, the checks and the recorded ``x1, x2, e1, e2`` stay on the truth), its
-``x2`` Levant's estimate when only ``x1`` is measured
-(:func:`ffntsm_cli.engine.realistic.estimate`); it is recorded at ``rec[i, 7 + len(z)]``
-and ``rec[i, 8 + len(z)]``. Off, this branch is pruned and the loop is the ideal one.
+at ``rec[i, 6 + len(z) + len(zd)]``. With a sensor (``sen[0] != 0``) the law sees, at each
+sample, the measured state ``(ym1, ym2)`` of :func:`ffntsm_cli.engine.realistic.measure` in
+place of the true one (the plant, the checks and the recorded ``x1, x2, e1, e2`` stay on the
+truth), its ``x2`` Levant's estimate when only ``x1`` is measured
+(:func:`ffntsm_cli.engine.realistic.estimate`); it is recorded at
+``rec[i, 7 + len(z) + len(zd)]`` and ``rec[i, 8 + len(z) + len(zd)]``. Off, this branch is
+pruned and the loop is the ideal one.
 """
 
 from __future__ import annotations
@@ -94,9 +105,9 @@ STATUS = OUT_FIELDS.index("status")
 
 @jitable
 def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-        mismatch, realistic, p, q, qm, z, w, i, y1, y2, r, dr, ddr, rh, drh, ddrh, dt, n, scheme,
-        every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort, done, mask, act,
-        period, delay, line, sen, seed, tid):
+        discrete, mismatch, realistic, p, q, qm, z, zd, w, i, y1, y2, r, dr, ddr, rh, drh, ddrh,
+        dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, fault, abort, done,
+        mask, act, period, delay, line, sen, seed, tid):
     """The closed loop from ``(y1, y2)`` over ``n`` steps of ``dt`` (see the module docstring).
 
     ``r, dr, ddr`` are the reference and its derivatives at ``k dt`` (``rh, drh, ddrh`` at
@@ -106,6 +117,7 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
     them (samples ``j_lo..j_hi`` by ``stride`` count for TV and effort); ``out[i]`` receives
     :data:`OUT_FIELDS` at the end. ``p, q, qm`` are the trajectories' parameters (law, plant,
     nominal model) and ``z`` their controller state (:mod:`ffntsm_cli.engine.parameters`),
+    ``zd`` the discrete one at the first sample (``discrete``: there is one),
     ``w`` the named constants of the disturbance (a tuple, one value per name), ``stateful``
     whether the law takes ``z`` and ``mismatch`` whether the law sees the model
     (:func:`ffntsm_cli.engine.steps.point`). ``realistic``, ``act``, ``period``, ``delay``
@@ -119,6 +131,7 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
     s, ua, dz, astate = u, u, z, actuator_start(u)
     ym1, ym2 = y1, y2  # the measured state (sensor), held between the samples
     d0, d1 = y1, y2  # Levant's differentiator (an estimated x2)
+    zn = zd  # the discrete state of the next sample (module docstring)
     m = 0  # samples so far (realistic); the next is at step next_ctl
     next_ctl = 0
     h = period * dt
@@ -147,9 +160,13 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                     if sen[5] != 0.0:
                         d0, d1 = estimate(sen, m, ym1, d0, d1, h)
                         ym2 = d1
-                u, s, f, b, v, dz = point_at(law, terms, mterms, p, q, qm, z, first_order,
-                                             stateful, mismatch, t, ym1, ym2, r[k], dr[k],
-                                             ddr[k], fault)
+                if discrete:
+                    zd = zn  # the update of the previous sample takes effect
+                res = point_at(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch,
+                               t, ym1, ym2, r[k], dr[k], ddr[k], fault, zd, discrete, h)
+                u, s, f, b, v, dz = res[:6]
+                if discrete:
+                    zn = res[6]
                 ua = u
                 if realistic:
                     next_ctl += period
@@ -171,11 +188,14 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                     if stateful:
                         for c in range(len(z)):
                             rec[i, 6 + c, j] = z[c]
+                    if discrete:
+                        for c in range(len(zd)):
+                            rec[i, 6 + len(z) + c, j] = zd[c]
                     if realistic:
-                        rec[i, 6 + len(z), j] = ua
+                        rec[i, 6 + len(z) + len(zd), j] = ua
                         if sen[0] != 0.0:
-                            rec[i, 7 + len(z), j] = ym1
-                            rec[i, 8 + len(z), j] = ym2
+                            rec[i, 7 + len(z) + len(zd), j] = ym1
+                            rec[i, 8 + len(z) + len(zd), j] = ym2
                 else:
                     sel = j == next_sel and j <= j_hi
                     if sel:
@@ -190,7 +210,7 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                 y1, y2, z = advance_continuous(point_at, law, terms, mterms, dist, w, p, q, qm,
                                                z, first_order, stateful, mismatch, t, dt, y1, y2,
                                                g1, g2, dz, rh[k], drh[k], ddrh[k], r[k + 1],
-                                               dr[k + 1], ddr[k + 1], fault)
+                                               dr[k + 1], ddr[k + 1], fault, zd, discrete, h)
             else:
                 y1, y2 = advance_held(terms, dist, w, q, first_order, scheme, t, dt, y1, y2, g1,
                                       g2, ua)

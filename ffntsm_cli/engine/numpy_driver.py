@@ -29,7 +29,7 @@ def reason(code, plant, b, i, batch) -> str:
 
 def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half, dt, n,
                scheme, every, record, rec, threshold, selection, progress, model=None,
-               control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None)):
+               control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None), zd0=None):
     """The numpy driver: :func:`ffntsm_cli.engine.loop.run` on arrays, one call per group of
     trajectories sharing their parameters (:meth:`ParameterBlock.groups`; one group unless
     the block varies).
@@ -39,10 +39,12 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
     earliest of the groups'); without, failed trajectories go on as NaN until the end (their
     summaries are discarded). ``control``: ``(realistic, period, delay, act)``, ``sensor``:
     ``(sen, seed, tid)`` (:mod:`ffntsm_cli.engine.realistic`; ``seed`` one for all or one
-    per trajectory). The disturbance is called as ``disturbance(t, x1, x2, *w)`` with the
+    per trajectory). ``zd0``: the initial discrete state, shape ``(N, nd)`` (default none,
+    ``(N, 0)``). The disturbance is called as ``disturbance(t, x1, x2, *w)`` with the
     group's named constants ``w`` (none without them).
     """
     groups = parameters.groups()
+    zd0 = np.zeros((x0.shape[0], 0)) if zd0 is None else zd0
 
     def row(i):
         return (*parameters.row(i), parameters.constant_row(i))
@@ -51,7 +53,7 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
         return _run_group(plant, controller, disturbance, x0, row(0), z0, ref,
                           ref_half, dt, n, scheme, every, record, rec, threshold, selection,
                           progress, np.arange(x0.shape[0]), x0.shape[0],
-                          (model, parameters.model_row(0)), control, sensor)
+                          (model, parameters.model_row(0)), control, sensor, zd0)
     out = np.empty((x0.shape[0], NOUT))
     errors = []
     for g, idx in enumerate(groups):
@@ -62,7 +64,8 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
             out[idx] = _run_group(plant, controller, disturbance, x0[idx], row(idx[0]),
                                   z0[idx], ref, ref_half, dt, n, scheme, every, record, sub,
                                   threshold, selection, part, idx, x0.shape[0],
-                                  (model, parameters.model_row(idx[0])), control, sensor)
+                                  (model, parameters.model_row(idx[0])), control, sensor,
+                                  zd0[idx])
         except SimulationError as exc:
             errors.append(exc)
             continue
@@ -75,10 +78,12 @@ def run_numpy(plant, controller, disturbance, x0, parameters, z0, ref, ref_half,
 
 def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n, scheme,
                every, record, rec, threshold, selection, progress, index, batch,
-               nominal=(None, ()), control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None)):
+               nominal=(None, ()), control=(False, 1, 0, None), sensor=(SENSOR_OFF, 0, None),
+               zd0=None):
     """:func:`run_numpy` on the trajectories ``index`` of the batch of ``batch``, which share
     the parameters ``row = (p, q, w)`` (``w``: the named constants) and
-    ``nominal = (model, q^)`` (no model: None; ``index`` numbers them in the messages)."""
+    ``nominal = (model, q^)`` (no model: None; ``index`` numbers them in the messages);
+    ``zd0``: their initial discrete states, shape ``(len(index), nd)``."""
     label = controller.label
     first_order = plant.first_order
     n_traj = x0.shape[0]
@@ -105,11 +110,12 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
             fault[r, new] = v[new] if np.ndim(v) else v
 
     def point_at(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y1, y2,
-                 r, dr, ddr, fault):
-        u, s, f, b, v, dz = steps.point(law, terms, mterms, p, q, qm, z, first_order, stateful,
-                                        mismatch, t, y1, y2, r, dr, ddr)
-        flag(np.where(np.abs(b) < B_MIN, GAIN_VANISHED, OK), t, y1, v, b)
-        return u, s, f, b, v, dz
+                 r, dr, ddr, fault, zd, discrete, ts):
+        res = steps.point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t,
+                          y1, y2, r, dr, ddr, zd, discrete, ts)
+        b = res[3]
+        flag(np.where(np.abs(b) < B_MIN, GAIN_VANISHED, OK), t, y1, res[4], b)
+        return res
 
     def check(fault, code, t, y1, y2):
         flag(code, t, y1, y2)
@@ -132,11 +138,12 @@ def _run_group(plant, controller, disturbance, x0, row, z0, ref, ref_half, dt, n
         return disturbance(t, x1, x2, *w)
 
     z = tuple(z0.T)  # the controller state, one array per state (none for a stateless law)
+    zd = () if zd0 is None else tuple(zd0.T)  # the discrete state (none without one)
     # faults are found by the checks, not by numpy's warnings
     with np.errstate(all="ignore"):
         run(law, terms, mterms, valid, dist, point_at, check, tick, first_order,
-            len(z) > 0, mismatch, realistic, p, q, qm, z, w, slice(None), x0[:, 0].copy(),
-            x0[:, 1].copy(), *ref, *ref_half, dt, n, scheme, every, record, rec, threshold,
-            *selection, out, fault, None, None, mask, act, period, delay,
+            len(z) > 0, len(zd) > 0, mismatch, realistic, p, q, qm, z, zd, w, slice(None),
+            x0[:, 0].copy(), x0[:, 1].copy(), *ref, *ref_half, dt, n, scheme, every, record, rec,
+            threshold, *selection, out, fault, None, None, mask, act, period, delay,
             delay_line(delay, n_traj), sen, seed, tid)
     return out

@@ -22,7 +22,8 @@ with ``nz = len(controller.state_names)``: zero columns for a stateless controll
 fixed-step loop carries row ``i`` as the tuple ``z`` down to
 :func:`ffntsm_cli.engine.steps.point`, where a stateful law (``law(..., z) -> (u, s, dz)``,
 :mod:`ffntsm_cli.model.controllers.super_twisting`) is called, and integrates ``dz`` with the
-plant's state (:mod:`ffntsm_cli.engine.loop`).
+plant's state (:mod:`ffntsm_cli.engine.loop`). :func:`discrete_state` is the same for the
+controller's discrete states (``(N, nd)``), which the loop updates at each control sample.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ParameterBlock", "controller_state", "numpy_functions", "numpy_terms", "pure"]
+__all__ = ["ParameterBlock", "controller_state", "discrete_state", "numpy_functions",
+           "numpy_terms", "pure"]
 
 
 def pure(plugin):
@@ -216,6 +218,29 @@ def controller_state(controller, n: int) -> np.ndarray:
         raise ValueError(f"controller '{controller.label}': initial_state() has {z0.size} "
                          f"values for the states {names}")
     return np.ascontiguousarray(np.broadcast_to(z0, (n, z0.size)))
+
+
+def discrete_state(controller, n: int) -> np.ndarray:
+    """The controller's initial discrete state per trajectory, shape ``(n, nd)``
+    (``nd = len(controller.discrete_state_names)``, 0 without discrete states):
+    :meth:`~ffntsm_cli.model.controllers.base.Controller.initial_discrete_state` on every row.
+    Discrete states need a pure law (``law(..., z, zd, ts) -> (u, s, dz, zn)``) whose
+    names do not repeat those of the continuous states."""
+    names = tuple(controller.discrete_state_names)
+    if names and pure(controller) is None:
+        raise ValueError(f"controller '{controller.label}' carries discrete states {names} but "
+                         f"has no pure law (kernel()): the engine calls law(..., z, zd, ts) -> "
+                         f"(u, s, dz, zn)")
+    clash = set(names) & set(controller.state_names)
+    if clash or len(set(names)) != len(names):
+        raise ValueError(f"controller '{controller.label}': the discrete states {names} must "
+                         f"have distinct names, none of the states {controller.state_names}")
+    zd0 = np.asarray(controller.initial_discrete_state() if names else [],
+                     dtype=np.float64).ravel()
+    if zd0.size != len(names):
+        raise ValueError(f"controller '{controller.label}': initial_discrete_state() has "
+                         f"{zd0.size} values for the {len(names)} discrete states {names}")
+    return np.ascontiguousarray(np.broadcast_to(zd0, (n, zd0.size)))
 
 
 def numpy_functions(controller, plant):

@@ -34,7 +34,7 @@ from ffntsm_cli.engine import steps
 from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS
 from ffntsm_cli.engine.numpy_driver import reason, run_numpy
 from ffntsm_cli.engine.options import ENGINES, SimulationOptions
-from ffntsm_cli.engine.parameters import ParameterBlock, controller_state, pure
+from ffntsm_cli.engine.parameters import ParameterBlock, controller_state, discrete_state, pure
 from ffntsm_cli.engine.realistic import control_args, sensor_args
 from ffntsm_cli.engine.results import RECORDED, SIGNALS, Summary, Trajectory
 from ffntsm_cli.engine.steps import (
@@ -210,6 +210,7 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     scheme = scheme_code(o.method, o.control_update)
     n, every = o.steps, o.record_every
     z0 = controller_state(controller, x0.shape[0])
+    zd0 = discrete_state(controller, x0.shape[0])
     n_rec = n // every + 1
     t_rec = np.arange(0, n + 1, every) * dt
     names, _ = constants_of(reference, disturbance)
@@ -218,12 +219,13 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     module, note = None, "engine: numpy requested"
     if engine != "numpy":
         module, note = _kernel_for(plant, controller, disturbance, x0.shape[0], n, engine,
-                                   parameters, z0, model, o.realistic, names)
+                                   parameters, z0, model, o.realistic, names, zd0.shape[1])
         if module is None and engine == "kernel":
             raise FfntsmError(f"controller '{controller.label}': no compiled kernel: {note}")
     info = {"engine": "kernel" if module is not None else "numpy", "engine_note": note}
     # trajectory-major: each trajectory's samples together (threads write disjoint lines)
-    nz, na = z0.shape[1], int(o.realistic)  # na: the applied input's row, after the state
+    nz, na = z0.shape[1] + zd0.shape[1], int(o.realistic)  # na: the applied input's row,
+    # after the states (continuous, then discrete)
     nm = 2 * int(o.sensor is not None)  # the measured x1, x2 after it
     rows = 6 + nz + na + nm
     rec = np.empty((x0.shape[0], rows, n_rec)) if record else np.zeros((1, rows, 1))
@@ -234,13 +236,13 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
     try:
         if len(groups) == 1:
             ref = _grids(reference, n, dt, scheme, groups[0][1])
-            out = _run_part(run, x0, parameters, z0, rec, tid, seeds, *ref)
+            out = _run_part(run, x0, parameters, (z0, zd0), rec, tid, seeds, *ref)
         else:
             out = np.empty((x0.shape[0], NOUT))
             for idx, w in groups:
                 ref = _grids(reference, n, dt, scheme, w)
                 sub = np.empty((idx.size, *rec.shape[1:])) if record else rec
-                out[idx] = _run_part(run, x0[idx], parameters.take(idx), z0[idx], sub,
+                out[idx] = _run_part(run, x0[idx], parameters.take(idx), (z0[idx], zd0[idx]), sub,
                                      tid[idx], seeds[idx], *ref)
                 if record:
                     rec[idx] = sub
@@ -260,7 +262,8 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
         err.info = info
         raise err from None
     names = {name: rec[:, c, :].T for c, name in enumerate(SIGNALS)}
-    state = {name: rec[:, 6 + c, :].T for c, name in enumerate(controller.state_names)}
+    state = {name: rec[:, 6 + c, :].T for c, name in enumerate(
+        (*controller.state_names, *controller.discrete_state_names))}
     applied = rec[:, 6 + nz, :].T if na else None
     measured = {f"{x}_measured": rec[:, 7 + nz + c, :].T if nm else None
                 for c, x in enumerate(("x1", "x2"))}
@@ -278,8 +281,10 @@ def _grids(reference, n, dt, scheme, w):
     return ref, half
 
 
-def _run_part(run, x0, parameters, z0, rec, tid, seeds, ref, ref_half):
-    """``out`` of one batch sharing its reference grids: the kernel's or the numpy loop's."""
+def _run_part(run, x0, parameters, states, rec, tid, seeds, ref, ref_half):
+    """``out`` of one batch sharing its reference grids: the kernel's or the numpy loop's
+    (``states``: the controller's initial continuous and discrete states)."""
+    z0, zd0 = states
     module, plant, controller, disturbance, model, o, scheme, selection, progress = run
     args = (ref, ref_half, o.dt, o.steps, scheme, o.record_every, o.record, rec, o.threshold,
             selection)
@@ -292,9 +297,9 @@ def _run_part(run, x0, parameters, z0, rec, tid, seeds, ref, ref_half):
                                parameters.index, z0, x0, *args, n_threads=o.threads,
                                progress=progress, model_rows=parameters.model_rows(),
                                expression_rows=parameters.constant_rows(), control=control,
-                               sensor=(sen, seeds, tid))
+                               sensor=(sen, seeds, tid), discrete_state=zd0)
     return run_numpy(plant, controller, disturbance, x0, parameters, z0, *args, progress,
-                     model, (o.realistic, *control), (sen, seeds, tid))
+                     model, (o.realistic, *control), (sen, seeds, tid), zd0)
 
 
 def reference_groups(reference, names, parameters) -> list[tuple[np.ndarray, tuple]]:
@@ -385,7 +390,7 @@ def _work(n_traj: int, n: int, groups: int = 1) -> float:
 
 
 def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z0, model=None,
-                realistic=False, names=()):
+                realistic=False, names=(), nd=0):
     """The kernel module for this run, or ``(None, why not)``."""
     if engine == "auto" and _work(n_traj, n, len(np.unique(parameters.index))) < KERNEL_MIN_WORK:
         return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
@@ -405,7 +410,7 @@ def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z
     sizes = (parameters.controller.shape[1], parameters.plant.shape[1], z0.shape[1])
     return kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, src, sizes,
                         None if mk is None else (mk.terms, parameters.model.shape[1]), realistic,
-                        constants=names)
+                        constants=names, discrete=nd)
 
 
 def _selection(t_rec, dt_rec, sample_step, window):

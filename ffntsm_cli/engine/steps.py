@@ -71,8 +71,9 @@ def fault_reason(code: int, valid_region: str, b: float = float("nan")) -> str:
 
 @jitable
 def point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y1, y2, r, dr,
-          ddr):
-    """The controller at one point: ``(u, s, f, b, v, dz)``, ``v`` the ``x2`` it sees.
+          ddr, zd=(), discrete=False, ts=0.0):
+    """The controller at one point: ``(u, s, f, b, v, dz)``, ``v`` the ``x2`` it sees (and
+    ``zn``, seventh, for a ``discrete`` law).
 
     ``p`` and ``q`` are the trajectory's rows of the parameter block, ``z`` its controller
     state (a tuple of one value per state, empty for a stateless law:
@@ -81,6 +82,13 @@ def point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y
     empty tuple); a ``stateful`` one as ``law(..., f, b, z) -> (u, s, dz)``, ``dz`` the
     state's derivative. ``stateful`` is constant over a run (a module constant of the
     kernel, where numba prunes the other branch).
+
+    ``discrete`` (constant over a run too): the controller has discrete states ``zd`` (a
+    tuple, :attr:`~ffntsm_cli.model.controllers.base.Controller.discrete_state_names`). Its
+    law is called as ``law(..., f, b, z, zd, ts) -> (u, s, dz, zn)``, ``ts`` the control
+    period and ``zn`` the discrete state of the next sample, returned seventh
+    (:mod:`ffntsm_cli.engine.loop` holds it until then). Without discrete states the
+    arguments ``zd``, ``ts`` are unused and the result has six entries, as before.
 
     ``mismatch`` (constant over a run too): the controller's nominal model differs from the
     plant (the ``model:`` section of an experiment). The law then gets the model's
@@ -99,6 +107,9 @@ def point(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch, t, y
         fl, bl = mterms(qm, t, y1, y2)
         if first_order:
             vl = fl
+    if discrete:
+        u, s, dz, zn = law(p, t, y1, vl, y1 - r, vl - dr, r, dr, ddr, fl, bl, z, zd, ts)
+        return u, s, f, b, v, dz, zn
     if stateful:
         u, s, dz = law(p, t, y1, vl, y1 - r, vl - dr, r, dr, ddr, fl, bl, z)
     else:
@@ -169,33 +180,39 @@ def advance_held(terms, dist, w, q, first_order, scheme, t, dt, y1, y2, g1, g2, 
 @jitable
 def advance_continuous(point_at, law, terms, mterms, dist, w, p, q, qm, z, first_order,
                        stateful, mismatch, t, dt, y1, y2, g1, g2, dz, rh, drh, ddrh, r1, dr1,
-                       ddr1, fault):
+                       ddr1, fault, zd, discrete, ts):
     """One ``RK4_CONTINUOUS`` step: as :func:`advance_held`, with ``u`` re-evaluated at the
     inner stages through ``point_at``, the reference at ``t + dt/2`` (``rh, drh, ddrh``) and at
     ``t + dt`` (``r1, dr1, ddr1``). ``point_at`` is :func:`point` plus the engine's check of
     ``b`` (it raises, or writes into ``fault``). A stateful controller's state ``z`` (its
     derivative at ``t``: ``dz``) is one more part of the RK4 state: its stages
     ``z + dt/2 dz...`` go into the law with the plant's, and it is advanced with the same
-    weights (:func:`zrk4`). Returns ``(y1, y2, z)`` at ``t + dt``."""
+    weights (:func:`zrk4`). Discrete states ``zd`` (``discrete``) are held over the step:
+    the law sees them at every stage, and the next sample's value it returns there is
+    dropped (:func:`point`; ``ts`` the control period). Returns ``(y1, y2, z)`` at
+    ``t + dt``."""
     h = 0.5 * dt
     th = t + h
     s1, s2, zs = y1 + h * g1, y2 + h * g2, z
     if stateful:
         zs = zaxpy(z, h, dz)
     ub, _, f, b, _, dzb = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
-                                   mismatch, th, s1, s2, rh, drh, ddrh, fault)
+                                   mismatch, th, s1, s2, rh, drh, ddrh, fault, zd,
+                                   discrete, ts)[:6]
     b1, b2 = derivative(dist, w, first_order, th, s1, s2, f, b, ub)
     s1, s2 = y1 + h * b1, y2 + h * b2
     if stateful:
         zs = zaxpy(z, h, dzb)
     uc, _, f, b, _, dzc = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
-                                   mismatch, th, s1, s2, rh, drh, ddrh, fault)
+                                   mismatch, th, s1, s2, rh, drh, ddrh, fault, zd,
+                                   discrete, ts)[:6]
     c1, c2 = derivative(dist, w, first_order, th, s1, s2, f, b, uc)
     s1, s2 = y1 + dt * c1, y2 + dt * c2
     if stateful:
         zs = zaxpy(z, dt, dzc)
     ud, _, f, b, _, dzd = point_at(law, terms, mterms, p, q, qm, zs, first_order, stateful,
-                                   mismatch, t + dt, s1, s2, r1, dr1, ddr1, fault)
+                                   mismatch, t + dt, s1, s2, r1, dr1, ddr1, fault,
+                                   zd, discrete, ts)[:6]
     d1, d2 = derivative(dist, w, first_order, t + dt, s1, s2, f, b, ud)
     if stateful:
         z = zrk4(z, dt, dz, dzb, dzc, dzd)

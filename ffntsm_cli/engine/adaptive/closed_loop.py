@@ -131,7 +131,7 @@ class ClosedLoop:
         self.m = 1 if self.first_order else 2
         if parameters is None:
             parameters = ParameterBlock.of(controller, plant, 1)
-        if controller.state_names:
+        if controller.carried_state_names:
             raise FfntsmError(f"controller '{controller.label}' carries a state; the adaptive "
                               "integrator does not support it yet: use rk4 or euler")
         if len(parameters.groups()) > 1:

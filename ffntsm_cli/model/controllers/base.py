@@ -112,7 +112,16 @@ class Controller:
        (``u = 0``), so that the plant's own bound applies;
     6. :attr:`state_names` and :meth:`initial_state`, the controller's own states (an
        integral, a differentiator), which the engine carries per trajectory
-       (:func:`ffntsm_cli.engine.parameters.controller_state`); none by default.
+       (:func:`ffntsm_cli.engine.parameters.controller_state`); none by default;
+    7. :attr:`discrete_state_names` and :meth:`initial_discrete_state`, states updated at
+       each control sample (a discrete-time integrator, a counter): the law then has the
+       discrete form ``law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b, z, zd, ts) ->
+       (u, s, dz, zd_next)``, ``z`` the continuous states (the empty tuple without them) and
+       ``dz`` their derivatives, ``zd`` the discrete states, ``ts`` the control period
+       (``control.period``, or ``simulation.dt`` without a control section: every step is a
+       sample) and ``zd_next`` the discrete states of the next sample, which the engine
+       holds until then (:mod:`ffntsm_cli.engine.loop`); none by default, and then the
+       law keeps its form without ``zd``, ``ts``.
 
     Register the class under the ``ffntsm.controllers`` entry point (the built-ins are
     registered the same way, in ffntsm's ``pyproject.toml``).
@@ -137,6 +146,9 @@ class Controller:
     closed_loop_is_plant: ClassVar[bool] = False
     #: Names of the controller's states ``z`` (empty: a stateless controller).
     state_names: ClassVar[tuple[str, ...]] = ()
+    #: Names of the controller's discrete states ``zd``, updated at each control sample
+    #: (empty: none; the law then has no ``zd``, ``ts`` arguments).
+    discrete_state_names: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, params: ControllerParams):
         self.params = params
@@ -153,6 +165,17 @@ class Controller:
     def initial_state(self) -> list[float]:
         """The controller's states at ``t = 0``, one per :attr:`state_names` (none here)."""
         return []
+
+    def initial_discrete_state(self) -> list[float]:
+        """The discrete states at the first sample, one per :attr:`discrete_state_names`
+        (none here)."""
+        return []
+
+    @property
+    def carried_state_names(self) -> tuple[str, ...]:
+        """Every state the engine carries for this controller: :attr:`state_names`, then
+        :attr:`discrete_state_names` (empty for a stateless controller)."""
+        return (*self.state_names, *self.discrete_state_names)
 
     def law_params(self) -> list:
         """The parameter vector of :attr:`law` (made float64, 1-D, by the engine), built from

@@ -106,9 +106,10 @@ def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
             raise ConfigError(f"{where}.{field}{index} ({joint}): {err['msg']}") from None
         per_joint.append(registry.create(registry.CONTROLLERS, params))
     first = per_joint[0]
-    if first.state_names:
+    if first.carried_state_names:
         raise ConfigError(f"{where}.type: {name} has controller states "
-                          f"({', '.join(first.state_names)}); not supported on n joints yet")
+                          f"({', '.join(first.carried_state_names)}); not supported on n "
+                          f"joints yet")
     kernels = [c.kernel() for c in per_joint]
     if kernels[0] is None:
         raise ConfigError(f"{where}.type: {name} has no pure law; n joints need one")
