@@ -130,3 +130,71 @@ class SuperTwisting(Controller):
         raise NotImplementedError(
             "the super-twisting controller has an internal state (v): its law is evaluated by "
             "the engine, which carries the state (law(..., z) -> (u, s, dz))")
+
+
+@jitable
+def super_twisting_discrete_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b, z, zd, ts):
+    """``(u, s, dz, zd_next)``: the input and surface of :func:`super_twisting_law` with
+    ``v = zd[0]``, no continuous state (``dz = ()``), and the explicit Euler step
+    ``v_{k+1} = v_k + T (-k2 sign(s_k))``, ``T = ts`` the control period
+    (:class:`SuperTwistingDiscrete`)."""
+    s = e2 + p[C] * e1
+    v = zd[0]
+    u = -(f - ddx1d + p[C] * e2 + p[K1] * sig(s, 0.5) - v) / b
+    return u, s, (), (v + ts * (-p[K2] * np.sign(s)),)
+
+
+class SuperTwistingDiscrete(SuperTwisting):
+    """The discrete-time super-twisting controller: the explicit (forward) Euler
+    discretisation of :class:`SuperTwisting`'s integral state on the control sample clock.
+
+    At sample ``k`` (time ``t_k``, control period ``T``: ``control.period``, or
+    ``simulation.dt`` without a control section)::
+
+        s_k     = e2(t_k) + c e1(t_k)
+        u_k     = -b^-1 [ f - x1d'' + c e2 + k1 |s_k|^(1/2) sign(s_k) - v_k ]
+        v_{k+1} = v_k - T k2 sign(s_k),        v_0 = 0
+
+    ``u_k`` held until the next sample (zero-order hold). ``v`` is a discrete state
+    (:attr:`~ffntsm_cli.model.controllers.base.Controller.discrete_state_names`), recorded as
+    ``Trajectory.state["v"]`` (the ``v_k`` that ``u_k`` used). This is the usual digital
+    implementation of the super-twisting algorithm of A. Levant, "Sliding order and sliding
+    accuracy in sliding mode control", IJC 58(6), 1247-1263, 1993, where its behaviour under
+    sampling is analysed (the real-sliding accuracy ``|s| = O(T^2)`` with a sampling interval
+    ``T``); the gains and their conditions are :class:`SuperTwisting`'s (module docstring).
+    The explicit scheme chatters at the sampling frequency; the implicit discretisation of
+    B. Brogliato, A. Polyakov and D. Efimov, "The implicit discretization of the
+    super-twisting sliding-mode control algorithm", IEEE TAC 65(8), 3707-3713, 2020, reduces
+    that chattering and is not implemented here.
+
+    It is the engine's sampled super-twisting written as a discrete-time system: with
+    ``control_update = "sampled"`` the engine integrates :class:`SuperTwisting`'s ``v`` with
+    its derivative held over each step (:mod:`ffntsm_cli.engine.loop`), and over a control
+    period of ``p`` steps adds ``dt (-k2 sign(s_k))`` ``p`` times where this adds
+    ``T (-k2 sign(s_k))`` once: the two agree to rounding (the same operations, bit for bit,
+    when every step is a sample). With ``control_update = "continuous"`` they differ: there
+    :class:`SuperTwisting`'s ``v`` is one more RK4 state, while this ``v`` stays on the
+    sample clock.
+    """
+
+    summary = ("super-twisting (Levant), explicit Euler discrete-time integral state v on the "
+               "control sample clock")
+    law = staticmethod(super_twisting_discrete_law)
+    state_names: ClassVar[tuple[str, ...]] = ()
+    #: The discrete state, updated at each control sample.
+    discrete_state_names: ClassVar[tuple[str, ...]] = ("v",)
+
+    def initial_state(self):
+        """No continuous state."""
+        return []
+
+    def initial_discrete_state(self):
+        """``v_0 = 0``: no disturbance estimate yet."""
+        return [0.0]
+
+    def control(self, c):
+        """Not available: the law needs the discrete state ``v``, which the engine carries
+        (``law(..., z, zd, ts) -> (u, s, dz, zd_next)``)."""
+        raise NotImplementedError(
+            "the discrete-time super-twisting controller has a discrete state (v): its law is "
+            "evaluated by the engine, which carries it (law(..., z, zd, ts) -> (u, s, dz, zn))")
