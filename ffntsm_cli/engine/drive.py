@@ -74,7 +74,7 @@ def kernel_tick(fault, abort, done, k, t, y1, y2):
 
 @jitable
 def drive(law, terms, mterms, valid, dist, point_at, check, tick, first_order, stateful,
-          discrete, mismatch, realistic, P, Q, M, E, index, Z, ZD, x0, i0, i1, r, dr, ddr, rh,
+          discrete, mismatch, realistic, P, Q, M, E, index, Z, x0, ZD, i0, i1, r, dr, ddr, rh,
           drh, ddrh, dt, n, scheme, every, record, rec, threshold, j_lo, j_hi, stride, out, abort,
           done, act, period, delay, sen, seed, tid):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`ffntsm_cli.engine.loop.run`

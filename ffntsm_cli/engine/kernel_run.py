@@ -100,7 +100,7 @@ def execute(module, P, Q, index, Z, x0, ref, ref_half, dt, n, scheme, every, rec
     E = np.zeros((np.shape(P)[0], 0)) if expression_rows is None else expression_rows
     ZD = np.zeros((max(total, 1), 0)) if discrete_state is None else discrete_state
     args = (arr(P, np.float64), arr(Q, np.float64), arr(M, np.float64), arr(E, np.float64),
-            arr(index, np.int64), arr(Z, np.float64), arr(ZD, np.float64), x0)
+            arr(index, np.int64), arr(Z, np.float64), x0, arr(ZD, np.float64))
     tail = (r, dr, ddr, rh, drh, ddrh, float(dt), int(n), int(scheme), int(every), bool(record),
             rec, float(threshold), j_lo, j_hi, stride, out)
     period, delay, act = (1, 0, actuator.actuator_vector()) if control is None else control

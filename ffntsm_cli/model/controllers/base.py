@@ -79,7 +79,10 @@ class ControllerKernel:
     law : callable
         ``law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b) -> (u, s)``: pure, ufunc style,
         marked with :func:`ffntsm_cli.model.jit.jitable` (and so are the functions it calls). The
-        arguments after ``p`` are the fields of :class:`ControlInput`, in order.
+        arguments after ``p`` are the fields of :class:`ControlInput`, in order. A controller
+        with states appends them: ``(..., z) -> (u, s, dz)`` (:attr:`Controller.state_names`),
+        ``(..., z, zd, ts) -> (u, s, dz, zd_next)`` with discrete states
+        (:attr:`Controller.discrete_state_names`).
     params : ndarray of float64
         The parameter vector ``p`` (flags such as a switching mode are numbers in it).
     """

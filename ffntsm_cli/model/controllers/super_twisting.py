@@ -45,6 +45,10 @@ carries ``v`` per trajectory and integrates it with the plant's state
 the sample clock, with continuous control one more RK4 state) and records it
 (``Trajectory.state["v"]``); the adaptive integrator refuses it. Registered as
 ``super_twisting``. Overview: docs/robustness.md#the-super-twisting-controller.
+
+:class:`SuperTwistingDiscrete` (``super_twisting_discrete``) is the same law with ``v`` a
+discrete state, advanced by one explicit Euler step per control sample
+(:func:`super_twisting_discrete_law`; docs/robustness.md#discrete-controller-states).
 """
 
 from __future__ import annotations
