@@ -216,3 +216,22 @@ def test_the_adaptive_integrator_refuses_discrete_states(tmp_path):
     lines = info.value.lines
     assert len(lines) == 1 and "simulation.integrator" in lines[0], lines
     assert "('v',): it runs on rk4 or euler, not adaptive" in lines[0], lines
+
+
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_the_discrete_states_stay_on_the_sample_clock_under_any_scheme(method):
+    """Every step is a sample on the other schemes too (Euler; RK4 with the law re-evaluated
+    at the inner stages, where ``zd`` is held): the counter reads ``k``, the integral is the
+    Riemann sum, and the two engines agree."""
+    update = "continuous" if method == "rk4" else "sampled"
+    runs = [_run(COUNTER, engine, 1, method=method, control_update=update)
+            for engine in ("numpy", "kernel")]
+    for tr in runs:
+        n = tr.state["n"][:, 0]
+        np.testing.assert_array_equal(n, np.arange(n.size))
+        e1 = tr.e1[:, 0]
+        riemann = np.concatenate([[0.0], np.cumsum(DT * e1[:-1])])
+        np.testing.assert_allclose(tr.state["I"][:, 0], riemann, rtol=1e-12, atol=1e-15)
+    for name in ("x1", "u", "s"):
+        _close(getattr(runs[0], name), getattr(runs[1], name))
+    _close(runs[0].state["I"], runs[1].state["I"])
