@@ -16,6 +16,8 @@ against the definition, not against the engine's own numbers:
   ``super_twisting``: bit for bit when every step is a sample, to 1e-12 with a period of
   several steps (where the engine adds ``dt v'`` ``p`` times and the discrete law ``T v'``
   once);
+* a kernel's name hashes the modules of the functions a law calls (a discrete law built on
+  the continuous super-twisting's), not only the law's own;
 * bad input (a discrete state count that does not match ``initial_discrete_state()``, a
   discrete state on the adaptive integrator): one line naming the field.
 """
@@ -35,6 +37,7 @@ from ffntsm_cli.engine.parameters import discrete_state
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.base import Controller, ControllerParams
+from ffntsm_cli.model.controllers.super_twisting import super_twisting_law
 from ffntsm_cli.model.errors import ConfigError, FfntsmError
 from ffntsm_cli.model.jit import jitable
 from tests.conftest import CONFIGS, write
@@ -235,3 +238,22 @@ def test_the_discrete_states_stay_on_the_sample_clock_under_any_scheme(method):
     for name in ("x1", "u", "s"):
         _close(getattr(runs[0], name), getattr(runs[1], name))
     _close(runs[0].state["I"], runs[1].state["I"])
+
+
+@jitable
+def delegating_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b, z, zd, ts):
+    """A discrete law built on a helper of another module (the continuous super-twisting)."""
+    u, s, dz = super_twisting_law(p, t, x1, x2, e1, e2, x1d, dx1d, ddx1d, f, b, zd)
+    return u, s, (), (zd[0] + ts * dz[0],)
+
+
+def test_a_kernel_name_hashes_the_modules_of_the_functions_a_law_calls():
+    from ffntsm_cli.engine import kernels
+
+    pk = DI.kernel()
+    hashed = kernels.source_modules(delegating_law, pk.terms, pk.valid)
+    assert __name__ in hashed  # the law's own module
+    assert "ffntsm_cli.model.controllers.super_twisting" in hashed  # the helper's, one call away
+    assert "ffntsm_cli.model.elementary" in hashed  # and what the helper calls (sig)
+    own = kernels.source_modules(counter_law, pk.terms, pk.valid)
+    assert "ffntsm_cli.model.controllers.super_twisting" not in own
