@@ -7,4 +7,4 @@ controllers:
   - type: polyakow
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-# expect: error: tests/bad_configs/unknown_controller_type.yaml:7:11 controllers[0].type = 'polyakow': unknown type 'polyakow'; did you mean 'polyakov'? (known: li, open_loop, polyakov, proposed, super_twisting, zuo)
+# expect: error: tests/bad_configs/unknown_controller_type.yaml:7:11 controllers[0].type = 'polyakow': unknown type 'polyakow'; did you mean 'polyakov'? (known: li, open_loop, polyakov, proposed, super_twisting, super_twisting_discrete, zuo)
