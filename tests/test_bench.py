@@ -71,11 +71,12 @@ def test_the_realistic_options_switch_every_part_on():
     from ffntsm_cli.app.bench import X0, _sim2
     from ffntsm_cli.app.bench_realistic import nominal_model, realistic_options
     from ffntsm_cli.engine.options import SimulationOptions
+    from ffntsm_cli.engine.realistic import EST
     from ffntsm_cli.engine.simulate import simulate
 
     plant, ctrl, ref, dist = _sim2()
     options = realistic_options(SimulationOptions(dt=1e-3, t_final=2.0, engine="numpy"))
-    assert options.realistic and options.control_delay == 2 and options.sensor[5] == 1.0
+    assert options.realistic and options.control_delay == 2 and options.sensor[EST] == 1.0
     model = nominal_model(plant)
     assert float(model.params.m) == pytest.approx(1.2 * float(plant.params.m))
     tr = simulate(plant, ctrl, ref, dist, X0, options, model=model)
