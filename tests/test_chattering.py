@@ -125,3 +125,16 @@ def test_time_at_limit_of_a_saturated_sine():
     assert time_at_limit(u, t, math.inf) == 0.0
     assert time_at_limit(u, t, 2 * a) == 0.0
     assert time_at_limit(np.full(5, -lim), np.arange(5.0), lim) == 1.0
+
+
+def test_a_run_without_chattering_metrics_does_not_import_scipy_signal():
+    """scipy.signal (about 2 s to import) is imported by the Welch estimate itself, not by
+    the modules every run loads (the runner, its metric rows, this module)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, ffntsm_cli.app.runner, ffntsm_cli.model.chattering;"
+            "print('scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "False"

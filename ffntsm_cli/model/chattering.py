@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from ffntsm_cli.model.metrics import Metric, sample_indices
 
@@ -171,6 +170,8 @@ def power_spectrum(u, dt: float, cutoff_hz: float, nperseg: int | None = None):
     """
     u = np.asarray(u, dtype=float)
     n = default_nperseg(u.size, dt, cutoff_hz) if nperseg is None else int(nperseg)
+    from scipy import signal  # here: importing scipy.signal costs a run about 2 s
+
     return signal.welch(u - np.mean(u), fs=1.0 / dt, nperseg=n, detrend=False)
 
 
