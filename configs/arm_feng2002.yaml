@@ -91,7 +91,16 @@ controllers:
     gamma2: 2/3
     k: 2.1
     rho: 500
-  # - type: super_twisting   # the fifth controller of issue 13, once it exists
+  - type: super_twisting   # the fifth controller of issue 13
+    label: super_twisting
+    source: user
+    note: "Levant; c = 2, k1 = 15, k2 = 10 on every joint, as in arm_compare.yaml"
+    # No disturbance here (d' = 0): Levant's (1998) condition holds for any positive gains
+    # (ffntsm_cli/model/controllers/super_twisting.py, super_twisting_condition). No
+    # settling-time bound: finite-time, not fixed-time (t_max nan in the tables).
+    c: 2
+    k1: 15
+    k2: 10
 simulation:
   integrator: rk4
   dt: 0.001

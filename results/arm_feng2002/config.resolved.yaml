@@ -85,6 +85,13 @@ controllers:
   k: 2.1
   rho: 500.0
   type: li
+- label: super_twisting
+  source: user
+  note: Levant; c = 2, k1 = 15, k2 = 10 on every joint, as in arm_compare.yaml
+  c: 2.0
+  k1: 15.0
+  k2: 10.0
+  type: super_twisting
 simulation:
   integrator: rk4
   dt: 0.001
