@@ -24,15 +24,19 @@ from ffntsm_cli.cli.main import app
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.engine.multi_joint import JointSimulationError, simulate_joints
 from ffntsm_cli.engine.options import SimulationOptions
-from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.joint_signals import JointDisturbance
 from ffntsm_cli.model.plants.quadrotor_attitude import QuadrotorAttitude, QuadrotorAttitudeParams
 from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
-from ffntsm_cli.model.signals import Disturbance, Reference
+from ffntsm_cli.model.signals import Reference
 
 from .test_joint_kernels import PINCHED
-from .test_multi_joint import TwoPendulums, TwoPendulumsParams, pendulum
+from .test_multi_joint import (
+    TwoPendulums,
+    TwoPendulumsParams,
+    assert_joint_by_joint,
+    decoupled_runs,
+)
 
 ST = {"type": "super_twisting", "label": "st", "c": [2.0, 3.0], "k1": [15.0, 12.0],
       "k2": [10.0, 8.0]}
@@ -59,28 +63,10 @@ def test_super_twisting_is_one_scalar_law_per_joint_with_a_state_each():
 
 @pytest.mark.parametrize("method", ["rk4", "euler"])
 def test_decoupled_plant_is_the_single_joint_super_twisting_joint_by_joint(method):
-    plant = TwoPendulums(TwoPendulumsParams())
-    vlaw = joint_controllers(ST, plant.joints)
-    refs = ["0.1*sin(2*t)", "0.2 - 0.1*cos(t)"]
-    dists = [Disturbance("0.3*sin(3*t) + 0.1*x1"), Disturbance("0.2*cos(t)*x2")]
-    x0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
-
-    def dist(t, q, dq):
-        return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
-                         for i, d in enumerate(dists)], axis=1)
-
-    opts = options(2.0, method=method)
-    tr = simulate_joints(plant, vlaw, [Reference(r) for r in refs], x0, opts, dist)
+    vlaw = joint_controllers(ST, TwoPendulums(TwoPendulumsParams()).joints)
+    tr, ones = decoupled_runs(vlaw, options(2.0, method=method))
     assert set(tr.state) == {"v"} and tr.state["v"].shape == tr.q.shape
-    x0 = np.array(x0)
-    for i, values in enumerate((plant.params.first, plant.params.second)):
-        one = simulate(pendulum(values), vlaw.controllers[i], Reference(refs[i]), dists[i],
-                       x0[:, [i, 2 + i]], opts)
-        assert one.info["engine"] == "numpy"
-        for mine, theirs in ((tr.q, one.x1), (tr.dq, one.x2), (tr.e1, one.e1),
-                             (tr.e2, one.e2), (tr.s, one.s), (tr.u, one.u),
-                             (tr.state["v"], one.state["v"])):
-            assert np.array_equal(mine[:, :, i], theirs), i
+    assert_joint_by_joint(tr, ones, states=("v",))
     assert np.abs(tr.state["v"]).max() > 0.1  # the integrator was at work
 
 
@@ -178,28 +164,12 @@ def test_continuous_control_is_the_single_joint_continuous_engine_joint_by_joint
     entry = ST if name == "super_twisting" else {"type": "proposed", "label": "p",
                                                  "alpha1": [1.0, 2.0]}
     vlaw = joint_controllers(entry, plant.joints)
-    refs = [Reference(r) for r in ("0.1*sin(2*t)", "0.2 - 0.1*cos(t)")]
-    dists = [Disturbance("0.3*sin(3*t) + 0.1*x1"), Disturbance("0.2*cos(t)*x2")]
-    x0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
-
-    def dist(t, q, dq):
-        return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
-                         for i, d in enumerate(dists)], axis=1)
-
     opts = SimulationOptions(dt=1e-3, t_final=1.5, method="rk4", control_update="continuous",
                              engine="numpy")
-    tr = simulate_joints(plant, vlaw, refs, x0, opts, dist)
-    sampled = simulate_joints(plant, vlaw, refs, x0, options(1.5), dist)
+    tr, ones = decoupled_runs(vlaw, opts)
+    sampled, _ = decoupled_runs(vlaw, options(1.5))
     assert not np.array_equal(sampled.q, tr.q)  # a different scheme
-    x0 = np.array(x0)
-    for i, values in enumerate((plant.params.first, plant.params.second)):
-        one = simulate(pendulum(values), vlaw.controllers[i], refs[i], dists[i],
-                       x0[:, [i, 2 + i]], opts)
-        pairs = [(tr.q, one.x1), (tr.dq, one.x2), (tr.e1, one.e1), (tr.e2, one.e2),
-                 (tr.s, one.s), (tr.u, one.u)]
-        pairs += [(tr.state[k], one.state[k]) for k in vlaw.state_names]
-        for mine, theirs in pairs:
-            assert np.array_equal(mine[:, :, i], theirs), i
+    assert_joint_by_joint(tr, ones, states=vlaw.state_names, what=name)
 
 
 @compiled

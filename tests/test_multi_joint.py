@@ -185,30 +185,52 @@ def test_solve_agrees_with_lapack_and_is_exact_on_a_diagonal():
 # a decoupled plant is n = 1 plants joint by joint
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
-@pytest.mark.parametrize("method", ["rk4", "euler"])
-def test_decoupled_plant_is_the_single_joint_engine_joint_by_joint(name, method):
+#: The decoupled plant's references, disturbances (one per pendulum, in its own x1, x2) and
+#: initial states (two trajectories), shared by the joint-by-joint tests.
+DECOUPLED_REFS = ("0.1*sin(2*t)", "0.2 - 0.1*cos(t)")
+DECOUPLED_DISTS = ("0.3*sin(3*t) + 0.1*x1", "0.2*cos(t)*x2")
+DECOUPLED_X0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
+
+
+def decoupled_runs(vlaw, opts):
+    """``(tr, ones)``: the decoupled two-pendulum plant under ``vlaw`` on the n-joint engine,
+    and each pendulum alone under its joint's controller on the one-joint numpy engine, both
+    with ``opts``."""
     plant = TwoPendulums(TwoPendulumsParams())
-    vlaw = joint_controllers(CONTROLLERS[name], plant.joints)
-    refs = ["0.1*sin(2*t)", "0.2 - 0.1*cos(t)"]
-    dists = [Disturbance("0.3*sin(3*t) + 0.1*x1"), Disturbance("0.2*cos(t)*x2")]
-    x0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
+    refs = [Reference(r) for r in DECOUPLED_REFS]
+    dists = [Disturbance(d) for d in DECOUPLED_DISTS]
 
     def dist(t, q, dq):
         return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
                          for i, d in enumerate(dists)], axis=1)
 
-    opts = options(1.0, method=method)
-    tr = simulate_joints(plant, vlaw, [Reference(r) for r in refs], x0, opts, dist)
-    x0 = np.array(x0)
-    for i, values in enumerate((plant.params.first, plant.params.second)):
-        one = simulate(pendulum(values), vlaw.controllers[i], Reference(refs[i]), dists[i],
-                       x0[:, [i, 2 + i]], opts)
-        assert one.info["engine"] == "numpy"
-        for mine, theirs in ((tr.q, one.x1), (tr.dq, one.x2), (tr.e1, one.e1),
-                             (tr.e2, one.e2), (tr.s, one.s), (tr.u, one.u)):
-            assert np.array_equal(mine[:, :, i], theirs), (name, i)
-        assert np.array_equal(tr.qd[:, i], one.x1d)
+    tr = simulate_joints(plant, vlaw, refs, DECOUPLED_X0, opts, dist)
+    x0 = np.array(DECOUPLED_X0)
+    ones = [simulate(pendulum(values), vlaw.controllers[i], refs[i], dists[i],
+                     x0[:, [i, 2 + i]], opts)
+            for i, values in enumerate((plant.params.first, plant.params.second))]
+    assert all(one.info["engine"] == "numpy" for one in ones)
+    return tr, ones
+
+
+def assert_joint_by_joint(tr, ones, states=(), what=""):
+    """Joint ``i`` of the n-joint run ``tr`` is the one-joint run ``ones[i]`` bit for bit:
+    states, errors, surface, input and the controller states named in ``states``."""
+    for i, one in enumerate(ones):
+        pairs = [(tr.q, one.x1), (tr.dq, one.x2), (tr.e1, one.e1), (tr.e2, one.e2),
+                 (tr.s, one.s), (tr.u, one.u)]
+        pairs += [(tr.state[k], one.state[k]) for k in states]
+        for mine, theirs in pairs:
+            assert np.array_equal(mine[:, :, i], theirs), (what, i)
+        assert np.array_equal(tr.qd[:, i], one.x1d), (what, i)
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_decoupled_plant_is_the_single_joint_engine_joint_by_joint(name, method):
+    vlaw = joint_controllers(CONTROLLERS[name], TwoPendulums(TwoPendulumsParams()).joints)
+    tr, ones = decoupled_runs(vlaw, options(1.0, method=method))
+    assert_joint_by_joint(tr, ones, what=name)
     assert np.abs(tr.u).max() > 0.1  # the laws were at work
 
 
