@@ -127,6 +127,20 @@ def write(tmp_path: Path, text: str, name: str = "x.yaml") -> Path:
     return p
 
 
+def one_config_error(path: Path) -> str:
+    """The one line of the :class:`~ffntsm_cli.model.errors.ConfigError` that loading the
+    experiment file ``path`` raises; it must start with the file's name (``file:line:col``)."""
+    from ffntsm_cli.config import load_experiment
+    from ffntsm_cli.model.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:
+        load_experiment(path)
+    lines = info.value.lines
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(str(path) + ":"), lines[0]
+    return lines[0]
+
+
 
 def failing_report(raises: BaseException):
     """A report plugin class that wants every experiment, writes half a file into the staged

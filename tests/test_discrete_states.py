@@ -40,7 +40,7 @@ from ffntsm_cli.model.controllers.base import Controller, ControllerParams
 from ffntsm_cli.model.controllers.super_twisting import super_twisting_law
 from ffntsm_cli.model.errors import ConfigError, FfntsmError
 from ffntsm_cli.model.jit import jitable
-from tests.conftest import CONFIGS, write
+from tests.conftest import CONFIGS, one_config_error, write
 from tests.test_kernels import DI, DIST, SIN_REF, ZERO_D, ZERO_REF, controller
 
 DT = 1e-3
@@ -192,17 +192,12 @@ def test_bad_input_a_discrete_state_count_that_does_not_match(tmp_path, monkeypa
     try:
         data = yaml.safe_load((CONFIGS / "double_integrator.yaml").read_text())
         data["controllers"] = [{"type": "bad_count", "label": "bad"}]
-        path = write(tmp_path, yaml.safe_dump(data, sort_keys=False))
-        with pytest.raises(ConfigError) as info:
-            load_experiment(path)
+        line = one_config_error(write(tmp_path, yaml.safe_dump(data, sort_keys=False)))
     finally:
         monkeypatch.undo()
         experiment_model.cache_clear()
         registry.config_model.cache_clear()
-    lines = info.value.lines
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(str(path) + ":"), lines[0]
-    assert "controllers" in lines[0] and "3 values for the 2 discrete states" in lines[0], lines
+    assert "controllers" in line and "3 values for the 2 discrete states" in line, line
 
 
 def test_the_adaptive_integrator_refuses_discrete_states(tmp_path):

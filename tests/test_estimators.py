@@ -31,7 +31,6 @@ from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.realistic import sensor_vector
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model import registry
-from ffntsm_cli.model.errors import ConfigError
 from ffntsm_cli.model.estimators.base import Estimator
 from ffntsm_cli.model.estimators.high_gain import (
     HighGain,
@@ -40,7 +39,7 @@ from ffntsm_cli.model.estimators.high_gain import (
     high_gain_update,
 )
 from ffntsm_cli.model.estimators.levant import Levant
-from tests.conftest import CONFIGS, ROOT, write
+from tests.conftest import CONFIGS, ROOT, one_config_error, write
 from tests.test_examples import _install
 from tests.test_kernels import DI, ZERO_D, ZERO_REF, controller
 
@@ -196,12 +195,8 @@ def test_a_high_gain_file_runs_with_its_options(tmp_path):
 def test_bad_estimators_are_one_line(tmp_path, estimator, extra, field, words):
     path = write(tmp_path, yaml.safe_dump(_doc({"measured": ["x1"], "estimator": estimator},
                                                **extra), sort_keys=False))
-    with pytest.raises(ConfigError) as info:
-        load_experiment(path)
-    lines = info.value.lines
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(str(path) + ":"), lines[0]
-    assert f" {field}" in lines[0] and words in lines[0], lines[0]
+    line = one_config_error(path)
+    assert f" {field}" in line and words in line, line
 
 
 @pytest.fixture

@@ -30,9 +30,8 @@ import yaml
 from ffntsm_cli.config import load_experiment
 from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.simulate import simulate
-from ffntsm_cli.model.errors import ConfigError
 from ffntsm_cli.report.tables import write_timeseries
-from tests.conftest import CONFIGS, write
+from tests.conftest import CONFIGS, one_config_error, write
 from tests.test_kernels import DI, DIST, PEND, SIN_REF, ZERO_D, ZERO_REF, controller
 
 INF = math.inf
@@ -187,12 +186,8 @@ def test_a_config_with_control_and_actuator_runs_them(tmp_path):
 ])
 def test_bad_input_is_one_line_naming_the_field(tmp_path, changes, field, words):
     path = write(tmp_path, yaml.safe_dump(_doc(**changes), sort_keys=False))
-    with pytest.raises(ConfigError) as info:
-        load_experiment(path)
-    lines = info.value.lines
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(str(path) + ":"), lines[0]  # file:line:col
-    assert f" {field}" in lines[0] and words in lines[0], lines[0]
+    line = one_config_error(path)
+    assert f" {field}" in line and words in line, line
 
 
 def test_the_cli_reports_bad_input_without_a_traceback(tmp_path):

@@ -29,7 +29,7 @@ from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.realistic import sensor_vector
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model.errors import ConfigError
-from tests.conftest import CONFIGS, write
+from tests.conftest import CONFIGS, one_config_error, write
 from tests.test_kernels import DI, ZERO_D, ZERO_REF, controller
 
 PROPOSED = controller("proposed")
@@ -176,12 +176,8 @@ def test_a_config_with_a_sensor_runs_it(tmp_path):
 ])
 def test_bad_input_is_one_line_naming_the_field(tmp_path, sensor, field, words):
     path = write(tmp_path, yaml.safe_dump(_doc(sensor=sensor), sort_keys=False))
-    with pytest.raises(ConfigError) as info:
-        load_experiment(path)
-    lines = info.value.lines
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(str(path) + ":"), lines[0]
-    assert f" {field}" in lines[0] and words in lines[0], lines[0]
+    line = one_config_error(path)
+    assert f" {field}" in line and words in line, line
 
 
 def _estimated(engine, L, std=0.0, x0=X0[:2], t_final=3.0):
@@ -259,7 +255,6 @@ def test_a_bandwidth_at_or_above_the_control_nyquist_frequency_is_refused():
     import yaml
 
     from ffntsm_cli.config import load_experiment
-    from ffntsm_cli.model.errors import ConfigError
 
     from .conftest import ROOT
 
