@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import csv
 import math
+import statistics
+from pathlib import Path
 
 import pytest
 import yaml
@@ -17,12 +19,15 @@ from typer.testing import CliRunner
 from ffntsm_cli.app.runner import run_experiment
 from ffntsm_cli.app.sweep import plan_sweep, run_sweep
 from ffntsm_cli.cli.main import app
+from ffntsm_cli.cli.sweep import summary_table
 from ffntsm_cli.config import load_experiment, resolved_yaml
 from ffntsm_cli.config.sweep_grammar import parse_path
 from ffntsm_cli.model.errors import FfntsmError
 
+from .conftest import one_config_error
 from .test_joint_runs import ARM
 
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 TEXT = ("label", "controller", "source", "status", "bound_formula", "note", "error")
 
 
@@ -72,8 +77,13 @@ SETS = [
 def zipped(arm_file, tmp_path_factory):
     d = tmp_path_factory.mktemp("zipped")
     over = [f"{k}={v}" for k, v in OVER.items()]
-    res = run_sweep(arm_file, over=over, mode="zip", out=d / "sweep", executor="local")
+    res = run_sweep(arm_file, over=over, mode="zip", out=d / "sweep", executor="local",
+                    metric=METRIC)
     return res, d
+
+
+#: A per-joint column as the sweep's metric (summary and figure).
+METRIC = "convergence_time_q2"
 
 
 def test_each_row_of_an_arm_sweep_is_the_run_of_its_point(zipped, arm_file):
@@ -101,6 +111,63 @@ def test_the_sweep_files_name_the_axes_and_resolve(zipped):
     text = (res.run_dir / "sweep.resolved.yaml").read_text()
     back, _ = load_experiment(res.run_dir / "sweep.resolved.yaml")
     assert back.sweep.mode == "zip" and resolved_yaml(back) == text
+    assert back.sweep.metric == METRIC
+
+
+def test_a_per_joint_metric_is_summarised_and_plotted(zipped):
+    res, _ = zipped
+    assert (res.run_dir / "figures" / f"sweep_{METRIC}.png").is_file()
+    rows = _csv(res.run_dir / "sweep.csv")
+    table = summary_table(res)
+    for row in zip(*(c.cells for c in table.columns), strict=True):
+        label = row[0]
+        vals = sorted(float(r[METRIC]) for r in rows if r["label"] == label)
+        # min, median (the mean of the middle two for an even count), max of the column
+        assert [float(x) for x in row[3:6]] == pytest.approx(
+            [vals[0], statistics.median(vals), vals[-1]], rel=1e-3), label
+
+
+@pytest.mark.parametrize("metric, says", [
+    ("convergence_time_q3", "unknown joint 'q3' in metric 'convergence_time_q3' (joints: q1, "
+                            "q2)"),
+    ("tv_u3", "unknown input 'u3' in metric 'tv_u3' (inputs: u1, u2)"),
+    ("tv_q1", "'tv' is not a per-joint metric (per joint: convergence_time, first_entry_time, "),
+    ("iae_u1", "'iae' is not a per-input metric (per input: tv, effort_l2_samples, "),
+    ("speed", "unknown metric 'speed' (the whole plant's: convergence_time, "),
+])
+def test_an_unknown_per_joint_metric_is_one_line_with_the_joints(arm_file, tmp_path, metric,
+                                                                 says):
+    res = CliRunner().invoke(app, ["sweep", str(arm_file), "--over", "plant.m2=[1, 2]",
+                                   "--metric", metric, "--out", str(tmp_path / "sw")])
+    assert res.exit_code == 1 and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and says in lines[0], lines
+    assert lines[0].startswith(f"error: command line --metric {metric}: sweep.metric: ")
+    assert "characters in all" not in lines[0]
+    assert not (tmp_path / "sw").exists()
+
+
+def test_the_file_section_takes_a_per_joint_metric_and_names_its_line(tmp_path):
+    doc = {**ARM, "sweep": {"over": {"plant.m2": [1.0, 2.0]}, "metric": "iae_q1"}}
+    cfg = tmp_path / "arm.yaml"
+    cfg.write_text(yaml.safe_dump(doc, sort_keys=False))
+    assert load_experiment(cfg)[0].sweep.metric == "iae_q1"
+    doc["sweep"]["metric"] = "iae_q9"
+    cfg.write_text(yaml.safe_dump(doc, sort_keys=False))
+    line = one_config_error(cfg)
+    assert "sweep.metric = 'iae_q9': unknown joint 'q9' in metric 'iae_q9' (joints: q1, q2)" in line
+    line_no = cfg.read_text().splitlines().index("  metric: iae_q9") + 1
+    assert line.startswith(f"{cfg}:{line_no}:"), line
+
+
+def test_a_one_joint_file_refuses_a_per_joint_metric(tmp_path):
+    res = CliRunner().invoke(app, ["sweep", str(CONFIGS / "double_integrator.yaml"), "--over",
+                                   "controllers.0.k=[1, 2]", "--metric",
+                                   "convergence_time_q1", "--out", str(tmp_path / "sw")])
+    assert res.exit_code == 1 and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "unknown metric 'convergence_time_q1'" in lines[0], lines
+    assert "per joint" not in lines[0]
 
 
 def test_points_differing_only_in_the_initial_state_share_one_batch(arm_file):

@@ -19,6 +19,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from ffntsm_cli.config import load_experiment, validate_data
+from ffntsm_cli.config.field_errors import error_items
 from ffntsm_cli.config.joint_models import is_joint_document, is_joint_experiment
 from ffntsm_cli.config.loader import (
     Source,
@@ -27,7 +28,7 @@ from ffntsm_cli.config.loader import (
     mark_user_source,
     parse_value,
 )
-from ffntsm_cli.config.models import FieldErrors, InitialState, SweepConfig
+from ffntsm_cli.config.models import InitialState, SweepConfig
 from ffntsm_cli.config.sweep_grammar import Axis
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import ConfigError
@@ -53,15 +54,8 @@ def parse_over(item: str) -> tuple[str, Any]:
 
 
 def _spec_errors(exc: ValidationError, origins: dict, config: str) -> ConfigError:
-    items = []
-    for err in exc.errors(include_url=False):
-        ctx = (err.get("ctx") or {}).get("error")
-        if isinstance(ctx, FieldErrors):
-            items += [(tuple(p), m) for p, m in ctx.items]
-        else:
-            items.append((tuple(err["loc"]), err["msg"].removeprefix("Value error, ")))
     lines = []
-    for path, msg in items:
+    for path, msg in error_items(exc):
         origin = origins.get(path) or origins.get(path[:1])
         where = f"command line {origin}:" if origin else f"{config}:"
         lines.append(f"{where} {format_path(('sweep', *path))}: {msg}")
@@ -115,7 +109,8 @@ def load_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=N
         raw[k] = v
         origins[(k,)] = f"--{k} {v}"
     try:
-        spec = SweepConfig.model_validate(raw)
+        spec = SweepConfig.model_validate(raw, context={"joints": getattr(experiment, "joints",
+                                                                            None)})
     except ValidationError as exc:
         raise _spec_errors(exc, origins, str(config)) from None
     return experiment, data, spec

@@ -10,6 +10,7 @@ sweep.csv says why); an interruption leaves no run directory and exits with 130 
 from __future__ import annotations
 
 import math
+import statistics
 from pathlib import Path
 from typing import Annotated
 
@@ -43,7 +44,7 @@ def summary_table(result) -> Table:
             vs = sorted(v for v, _ in vals)
             best = min(vals, key=lambda p: p[0])[1]
             where = ", ".join(f"{k}={_num(best[k])}" for k in result.info["axes"])
-            cells = [_num(vs[0]), _num(vs[len(vs) // 2]), _num(vs[-1]),
+            cells = [_num(vs[0]), _num(statistics.median(vs)), _num(vs[-1]),
                      f"{best['point']} ({where})"]
         else:
             cells = ["—"] * 4

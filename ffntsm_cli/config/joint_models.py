@@ -18,7 +18,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, model_serializer, model_validator
 
 from ffntsm_cli.config.checks import _sampling_problems, label_problems
-from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.field_errors import FieldErrors, error_items
 from ffntsm_cli.config.models import (
     EvidenceConfig,
     MetricsConfig,
@@ -26,6 +26,7 @@ from ffntsm_cli.config.models import (
     SimulationConfig,
     SweepConfig,
 )
+from ffntsm_cli.config.sweep_grammar import spec_problems
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import ExpressionError
 from ffntsm_cli.model.joint_signals import check_joint_disturbance
@@ -256,9 +257,28 @@ def _prepare(data: dict) -> dict:
         problems += more
         if items is not None:
             data["metrics"] = {**metrics, "threshold": items}
+    if isinstance(data.get("sweep"), dict):
+        try:  # the per-joint metrics are known here, where the joints are
+            SweepConfig.model_validate(data["sweep"], context={"joints": joints})
+        except ValidationError as exc:
+            problems += [(("sweep", *p), m) for p, m in error_items(exc)]
     if problems:
         raise FieldErrors(problems)
     return data
+
+
+class JointSweepConfig(SweepConfig):
+    """The ``sweep:`` section of an n-joint file: :class:`SweepConfig`, whose ``metric`` may
+    also name a per-joint or per-input column. :func:`_prepare` (the experiment's
+    before-validator) checks the whole section with the plant's joints; this check leaves the
+    metric to it, so that the schema does not refuse those columns again."""
+
+    @model_validator(mode="after")
+    def _spec(self):
+        problems = [p for p in spec_problems(self) if p[0] != ("metric",)]
+        if problems:
+            raise FieldErrors(problems)
+        return self
 
 
 class JointInitialState(Strict):
@@ -311,7 +331,7 @@ def joint_experiment_model():
         metrics: JointMetricsConfig = Field(default_factory=JointMetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
         evidence: EvidenceConfig | None = None
-        sweep: SweepConfig | None = None
+        sweep: JointSweepConfig | None = None
 
         @model_serializer(mode="wrap")
         def _without_absent_sections(self, handler):

@@ -10,7 +10,13 @@ from __future__ import annotations
 from functools import cache
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, field_validator, model_serializer, model_validator
+from pydantic import (
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from ffntsm_cli.config.ablation import AblationConfig, ablation_problems
 from ffntsm_cli.config.checks import cross_field_problems, label_problems
@@ -305,7 +311,8 @@ class SweepConfig(Strict):
     as numpy), ``uniform(a, b)`` or ``loguniform(a, b)`` (random mode only). ``grid`` runs the
     product of the axes, ``zip`` pairs equal-length axes, ``random`` draws ``samples`` points
     with ``numpy.random.default_rng(seed)``. ``metric`` is the metric plotted (a numeric
-    column of ``metrics.csv``).
+    column of ``metrics.csv``; of an n-joint one when validated with the context
+    ``{"joints": names}``, :func:`~ffntsm_cli.config.sweep_grammar.sweep_metrics`).
     """
 
     mode: Literal["grid", "zip", "random"] = "grid"
@@ -316,8 +323,8 @@ class SweepConfig(Strict):
     plot: bool = True
 
     @model_validator(mode="after")
-    def _spec(self):
-        problems = spec_problems(self)
+    def _spec(self, info: ValidationInfo):
+        problems = spec_problems(self, (info.context or {}).get("joints"))
         if problems:
             raise FieldErrors(problems)
         return self

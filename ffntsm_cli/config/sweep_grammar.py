@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ffntsm_cli.config.ast_text import parse_expression
+from ffntsm_cli.model.joint_metrics import ERROR_METRICS, INPUT_METRICS, joint_metric_columns
 from ffntsm_cli.model.metrics import METRIC_COLUMNS, TEXT_COLUMNS
 
 #: The functions a spec string may call.
@@ -33,6 +34,47 @@ MAX_POINTS = 1_000_000
 MAX_SPEC_LENGTH = 100_000
 #: Numeric metrics of metrics.csv.
 METRICS = tuple(c for c in METRIC_COLUMNS if c not in TEXT_COLUMNS)
+
+
+
+def sweep_metrics(joints=None) -> tuple[str, ...]:
+    """The metrics a sweep may summarise and plot: the numeric columns of ``metrics.csv``.
+
+    Parameters
+    ----------
+    joints : sequence of str, optional
+        The joints of an n-joint plant: its ``metrics.csv`` also has the per-joint
+        ``<metric>_<joint>`` and per-input ``<metric>_u<i>`` columns
+        (:func:`ffntsm_cli.model.joint_metrics.joint_metric_columns`).
+
+    Returns
+    -------
+    tuple of str
+    """
+    return METRICS if joints is None else METRICS + tuple(joint_metric_columns(joints))
+
+
+def _metric_problem(metric: str, joints) -> str:
+    """Why ``metric`` is not a column of the (n-joint, with ``joints``) metrics.csv, in one
+    line: the part of a ``<metric>_<joint>`` or ``<metric>_<input>`` name that is wrong."""
+    whole = ", ".join(METRICS)
+    if joints is None:
+        return f"unknown metric {metric!r} (one of {whole})"
+    inputs = tuple(f"u{i + 1}" for i in range(len(joints)))
+    base, _, name = metric.rpartition("_")
+    if name in joints:
+        return (f"{base!r} is not a per-joint metric (per joint: {', '.join(ERROR_METRICS)}; "
+                f"per input <metric>_u<i>: {', '.join(INPUT_METRICS)})")
+    if name in inputs:
+        return f"{base!r} is not a per-input metric (per input: {', '.join(INPUT_METRICS)})"
+    if base in ERROR_METRICS and name not in joints:
+        return f"unknown joint {name!r} in metric {metric!r} (joints: {', '.join(joints)})"
+    if base in INPUT_METRICS and name not in inputs:
+        return f"unknown input {name!r} in metric {metric!r} (inputs: {', '.join(inputs)})"
+    return (f"unknown metric {metric!r} (the whole plant's: {whole}; or per joint "
+            f"<metric>_<joint>, joints {', '.join(joints)}; or per input <metric>_<input>, "
+            f"inputs {', '.join(inputs)})")
+
 
 SPEC_HELP = ("a list [a, b, ...], a number, linspace(a, b, n), logspace(a, b, n), "
              "uniform(a, b) or loguniform(a, b)")
@@ -215,7 +257,7 @@ def parse_axis(key: str, spec: Any) -> Axis:
     raise ValueError(f"expected {SPEC_HELP}")
 
 
-def spec_problems(spec) -> list[tuple[tuple, str]]:
+def spec_problems(spec, joints=None) -> list[tuple[tuple, str]]:
     """Every problem of a sweep spec, each with the path of its field (for positioned errors).
 
     Called by :class:`~ffntsm_cli.config.models.SweepConfig`'s validator (this module does not
@@ -225,6 +267,9 @@ def spec_problems(spec) -> list[tuple[tuple, str]]:
     ----------
     spec : SweepConfig
         The spec, its fields validated one by one.
+    joints : sequence of str, optional
+        The joints of an n-joint experiment, whose per-joint columns ``metric`` may name
+        (:func:`sweep_metrics`).
 
     Returns
     -------
@@ -257,9 +302,8 @@ def spec_problems(spec) -> list[tuple[tuple, str]]:
         n = math.prod(len(a.values) for a in sized)
     if n > MAX_POINTS:
         problems.append((("over",), f"{n} points: at most {MAX_POINTS} are allowed"))
-    if spec.metric not in METRICS:
-        problems.append((("metric",), f"unknown metric {spec.metric!r} (one of "
-                                      f"{', '.join(METRICS)})"))
+    if spec.metric not in sweep_metrics(joints):
+        problems.append((("metric",), _metric_problem(spec.metric, joints)))
     return problems
 
 
