@@ -146,3 +146,26 @@ def test_robustness_example_spreads_around_the_nominal_run():
     lo, hi = (float(v) for v in re.search(r"40 samples: ([\d.]+) \.\. ([\d.]+) s", out).groups())
     nominal = float(COMMITTED["proposed"]["convergence_time"])
     assert lo < nominal < hi and hi - lo > 0.01
+
+
+def test_arm_example_prints_the_committed_arm_tables():
+    """The n-joint API: the per-joint convergence times of results/arm_compare/table2.csv
+    and the largest torques of its metrics.csv (max_abs_u over the whole run)."""
+    pytest.importorskip("pandas")
+    out = _example("arm").splitlines()
+    assert out[0] == "joints: q1, q2"
+    assert out[1].split() == ["joint", "q1", "q2", "all"]
+    committed = ROOT / "results" / "arm_compare"
+    t2 = {(r["label"], r["joint"]): r for r in read_csv(committed / "table2.csv")}
+    labels = [r["label"] for r in read_csv(committed / "metrics.csv")]
+    rows = [line.split() for line in out[3:3 + len(labels)]]
+    assert [r[0] for r in rows] == labels
+    for label, *cells in rows:
+        for text, joint in zip(cells, ("q1", "q2", "all"), strict=True):
+            assert _printed(text, float(t2[label, joint]["convergence_time"])), (label, joint)
+    proposed = next(r for r in read_csv(committed / "metrics.csv") if r["label"] == "proposed")
+    for name in ("u1", "u2"):
+        m = re.search(rf"^proposed: max \|{name}\| ([\d.]+) N m at t = ([\d.]+) s$",
+                      "\n".join(out), re.M)
+        assert _printed(m.group(1), float(proposed[f"max_abs_u_{name}"])), name
+        assert 0.0 <= float(m.group(2)) <= 10.0

@@ -251,11 +251,3 @@ def test_bound_of_an_arm_config_is_per_joint_and_the_largest_overall(arm_run):
         row["convergence_time_q2"])
     assert entries["proposed all"]["measured_convergence_time"] == float(row["convergence_time"])
     assert float(row["t_max"]) == entries["proposed all"]["t_max"]
-
-
-def test_the_python_api_says_it_does_not_take_n_joints_yet():
-    import ffntsm_cli
-    from ffntsm_cli.model.errors import FfntsmError
-
-    with pytest.raises(FfntsmError, match="n > 1 joints is not in the Python API"):
-        ffntsm_cli.run(ARM)

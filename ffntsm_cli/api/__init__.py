@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from os import PathLike
 
 from ffntsm_cli.api.result import Result
-from ffntsm_cli.model.errors import ConfigError, FfntsmError, SimulationError
+from ffntsm_cli.model.errors import ConfigError, SimulationError
 
 
 def _source(source):
@@ -119,17 +119,10 @@ def run(source, overrides=(), *, out=None, write: bool = False, force: bool = Fa
     ConfigError
         Invalid experiment, or the run directory exists and ``force`` is False.
     FfntsmError
-        The experiment has a ``sweep:`` section (:func:`run_sweep` runs it), or its plant has
-        n > 1 joints (not in :class:`Result` yet).
+        The experiment has a ``sweep:`` section (:func:`run_sweep` runs it).
     """
     from ffntsm_cli.app.runner import run_experiment
-    from ffntsm_cli.config.joint_models import is_joint_experiment
 
-    if is_joint_experiment(load(source, overrides)):
-        raise FfntsmError("ffntsm_cli.run: a plant of n > 1 joints is not in the Python API's "
-                          "Result yet; run it with `ffntsm run` (or "
-                          "ffntsm_cli.app.runner.run_experiment: rows and JointTrajectory "
-                          "records); docs/multi_joint.md")
     write = write or out is not None
     return Result(run_experiment(_source(source), list(overrides), out=out, force=force,
                                  progress=progress, write=write, executor=executor,

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ffntsm_cli.api.joints import TABLE_INDEX, joint_plot, joint_signals, joint_table
+
 #: The signals first in a :class:`Response` (then any other the record holds).
 SIGNALS = ("t", "x1", "x2", "x1d", "e1", "e2", "s", "u")
 #: The figure kinds of :meth:`Result.plot` (those of ``output.figures``).
@@ -67,7 +69,12 @@ class Response:
         The names of the recorded signals: :data:`SIGNALS` (``t, x1, x2, x1d, e1, e2, s, u``),
         then whatever else the record holds (``u_applied``, the input the actuator applied,
         when ``control:`` or ``actuator:`` is set), then the controller's states by name
-        (super-twisting's ``v``; ``state_<name>`` where the name is a signal's).
+        (super-twisting's ``v``; ``state_<name>`` where the name is a signal's). For a plant
+        of n > 1 joints, the columns of ``timeseries/<label>.csv``: ``t``, per joint ``<j>,
+        d<j>, <j>_d, e1_<j>, e2_<j>, s_<j>``, the inputs ``u1 .. un``, the controller's states
+        per joint (``v_<j>``).
+    joints : tuple of str or None
+        The plant's joints (None for a plant of one joint).
     dt : float
         Spacing of the recorded samples, s.
     info : dict
@@ -84,6 +91,15 @@ class Response:
     def __init__(self, trajectory):
         self.trajectory = trajectory
         self.label = trajectory.label
+        joints = getattr(trajectory, "joints", None)
+        self.joints = None if joints is None else tuple(joints)
+        if self.joints is not None:  # n joints: the time series' columns (api/joints.py)
+            self._arrays = joint_signals(trajectory)
+            t = self._arrays["t"]
+            self.dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+            self.info = dict(getattr(trajectory, "info", None) or {})
+            self.signals = tuple(self._arrays)
+            return
         self.dt = trajectory.dt
         self.info = dict(trajectory.info)
         names = [f.name for f in dataclasses.fields(trajectory)
@@ -148,7 +164,11 @@ class Result:
         One row per controller in config order, the columns of ``metrics.csv``
         (:data:`ffntsm_cli.model.metrics.METRIC_COLUMNS`, and the chattering columns with
         ``metrics.chattering``, every one present: ``error`` is None for a run that ran to the
-        end); a failed run has status ``failed``, NaN metrics and its error.
+        end); a failed run has status ``failed``, NaN metrics and its error. For a plant of
+        n > 1 joints, the n-joint ``metrics.csv``'s columns (the whole plant's, then per joint
+        and per input: ``convergence_time_q1``, ``tv_u2``).
+    joints : tuple of str or None
+        The plant's joints (None for a plant of one joint).
     trajectories : dict of str to Response
         Label -> response of every controller that ran to the end.
     failures : dict of str to SimulationError
@@ -166,10 +186,15 @@ class Result:
     """
 
     def __init__(self, run):
+        from ffntsm_cli.app.joint_runner import joint_columns
         from ffntsm_cli.app.metric_rows import metric_columns
 
         self.experiment = run.experiment
-        columns = metric_columns(run.experiment.metrics)
+        joints = getattr(run.experiment, "joints", None)
+        self.joints = None if joints is None else tuple(joints)
+        columns = (metric_columns(run.experiment.metrics) if self.joints is None
+                   else joint_columns(self.joints))
+        self._columns = columns
         self.metrics = [{**{c: row.get(c) for c in columns}, **row} for row in run.rows]
         self.trajectories = {label: Response(tr) for label, tr in run.trajectories.items()}
         self.failures = dict(run.failures)
@@ -218,7 +243,9 @@ class Result:
             ``table2``, ``table3``: the paper's Table 2 (convergence time and bound) or
             Table 3 (TV (41) and control effort), ours beside the paper's, indexed by
             ``label``: the rows and columns of ``table2.csv`` / ``table3.csv``, for an
-            experiment with ``paper: simulation2``.
+            experiment with ``paper: simulation2``; for a plant of n > 1 joints, that run's
+            ``table2.csv`` (indexed by ``label`` and ``joint``, ``all`` the whole plant) and
+            ``table3.csv`` (by ``label`` and ``input``, ``sum`` the inputs summed).
             ``trajectories``: the responses stacked, a ``label`` column then ``t`` and the
             signals (long format: one row per controller and sample).
             ``robustness``, ``robustness_summary``: the Monte Carlo study's rows (an
@@ -240,14 +267,12 @@ class Result:
             Without pandas, as :meth:`Response.to_pandas`.
         """
         pd = optional_import("pandas", "pandas", "Result.to_pandas()")
-        from ffntsm_cli.app.metric_rows import metric_columns
-
         if what == "metrics":
-            return pd.DataFrame(self.metrics, columns=metric_columns(self.experiment.metrics)
-                                ).set_index("label")
+            return pd.DataFrame(self.metrics, columns=self._columns).set_index("label")
         if what in ("table2", "table3"):
             rows, columns = self._paper_table(what)
-            return pd.DataFrame(rows, columns=columns).set_index("label")
+            index = TABLE_INDEX[what] if self.joints is not None else "label"
+            return pd.DataFrame(rows, columns=columns).set_index(index)
         if what == "trajectories":
             frames = [r.to_pandas().reset_index().assign(label=label)
                       for label, r in self.trajectories.items()]
@@ -272,6 +297,8 @@ class Result:
         from ffntsm_cli.app.paper_tables import table_rows
         from ffntsm_cli.report.simulation2 import TABLE2_COLUMNS, TABLE3_COLUMNS
 
+        if self.joints is not None:  # the n-joint run's table2.csv / table3.csv
+            return joint_table(self.experiment, self.metrics, what)
         if self.experiment.paper != "simulation2":
             raise ValueError(f"{what} is a table of the paper's Simulation 2; it needs "
                              f"paper: simulation2 (this experiment has paper: "
@@ -279,7 +306,7 @@ class Result:
         t2, t3 = table_rows(self.experiment, self.metrics)
         return (t2, TABLE2_COLUMNS) if what == "table2" else (t3, TABLE3_COLUMNS)
 
-    def plot(self, kind: str = "tracking_error", ax=None, *, labels=None):
+    def plot(self, kind: str = "tracking_error", ax=None, *, labels=None, joint=None):
         """Draw one of the report's figures, or its curves on your own axes.
 
         Parameters
@@ -292,6 +319,11 @@ class Result:
             the run directory's figure (one panel per controller except ``tracking_error``).
         labels : sequence of str, optional
             The controllers to draw (default: every one that ran to the end).
+        joint : str or int, optional
+            For a plant of n > 1 joints with ``ax``: the joint whose curves are drawn (its
+            name or index). Without ``ax`` the figure is the run directory's: a panel per
+            joint (and ``|e|`` for ``tracking_error``), or a row per joint and a column per
+            controller.
 
         Returns
         -------
@@ -310,11 +342,13 @@ class Result:
         trajs = [self._trajectory(label).trajectory
                  for label in (labels if labels is not None else self.trajectories)]
         plant = self._built.plant
+        if self.joints is not None:
+            return joint_plot(kind, trajs, plant, self.experiment.metrics.norm, ax, joint)
         if ax is None:
             return figures.build(kind, trajs, plant, {tr.label: tr.label for tr in trajs})
-        for tr in trajs:
-            if kind == "tracking_error":
-                plots.plot_tracking_error(ax, tr, unit=plant.units[0])
+        for i, tr in enumerate(trajs):
+            if kind == "tracking_error":  # one line style per controller, as in the report
+                plots.plot_tracking_error(ax, tr, unit=plant.units[0], style=i)
             elif kind == "states":
                 plots.plot_states(ax, tr, names=plant.state_names, units=plant.units[:2])
             elif kind == "phase":

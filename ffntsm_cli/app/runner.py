@@ -55,7 +55,8 @@ class RunResult:
     failures : dict of str to SimulationError
         Label -> SimulationError of the failed runs.
     built : Built or None
-        The plugins and runs of :func:`~ffntsm_cli.app.cases.build`.
+        The plugins and runs of :func:`~ffntsm_cli.app.cases.build` (for a plant of n > 1
+        joints, :func:`~ffntsm_cli.app.joint_runner.build_joint`'s ``JointBuilt``).
     robustness : Study or None
         The Monte Carlo study of an ``uncertainty:`` section
         (:class:`ffntsm_cli.app.robustness.Study`).
@@ -318,7 +319,7 @@ def _run_joint(experiment, config, overrides, out, force, progress, write) -> Ru
                            status={r["label"]: r["status"] for r in rows},
                            extra={"engines": joint_engines(trajs, failures)},
                            experiment=experiment)
-    return RunResult(experiment, run_dir, rows, trajs, failures, None, None)
+    return RunResult(experiment, run_dir, rows, trajs, failures, built)
 
 
 def execute(experiment, progress=None):

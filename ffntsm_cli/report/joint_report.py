@@ -42,19 +42,27 @@ class JointView:
         return self._cols[name][:, i, self._j]
 
 
+def timeseries_columns(traj, i: int = 0) -> dict[str, np.ndarray]:
+    """The record of trajectory ``i`` by the time series' column names (module docstring):
+    ``t``, then per joint ``<j>, d<j>, <j>_d, e1_<j>, e2_<j>, s_<j>``, the inputs, the
+    controller's states per joint; each an array of shape ``(K,)``."""
+    cols = {"t": traj.t}
+    for j, name in enumerate(traj.joints):
+        cols.update({name: traj.q[:, i, j], f"d{name}": traj.dq[:, i, j],
+                     f"{name}_d": traj.qd[:, j], f"e1_{name}": traj.e1[:, i, j],
+                     f"e2_{name}": traj.e2[:, i, j], f"s_{name}": traj.s[:, i, j]})
+    for j, name in enumerate(input_names(len(traj.joints))):
+        cols[name] = traj.u[:, i, j]
+    for state, values in getattr(traj, "state", {}).items():
+        cols.update({f"{state}_{name}": values[:, i, j] for j, name in enumerate(traj.joints)})
+    return cols
+
+
 def write_joint_timeseries(path, traj) -> None:
     """The record of trajectory 0, one column per joint and quantity (module docstring)."""
-    cols, data = ["t"], [traj.t]
-    for j, name in enumerate(traj.joints):
-        cols += [name, f"d{name}", f"{name}_d", f"e1_{name}", f"e2_{name}", f"s_{name}"]
-        data += [traj.q[:, 0, j], traj.dq[:, 0, j], traj.qd[:, j], traj.e1[:, 0, j],
-                 traj.e2[:, 0, j], traj.s[:, 0, j]]
-    cols += list(input_names(len(traj.joints)))
-    data += [traj.u[:, 0, j] for j in range(len(traj.joints))]
-    for state, values in getattr(traj, "state", {}).items():
-        cols += [f"{state}_{name}" for name in traj.joints]
-        data += [values[:, 0, j] for j in range(len(traj.joints))]
-    lines = [",".join(cols)] + [",".join(map(repr, r)) for r in np.column_stack(data).tolist()]
+    cols = timeseries_columns(traj)
+    rows = np.column_stack(list(cols.values())).tolist()
+    lines = [",".join(cols)] + [",".join(map(repr, r)) for r in rows]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
 
@@ -193,17 +201,23 @@ def panel_figure(kind, trajs, joints, units, dpi, names=("x1", "x2"), input_unit
     return fig
 
 
-def write_joint_figures(directory, output, trajs, plant, norm) -> None:
-    """Every figure of ``output.figures`` (module docstring) into ``directory``."""
+def joint_figure(kind: str, trajs, plant, norm: str, dpi: float):
+    """The figure ``kind`` (``tracking_error``, ``states``, ``phase``, ``control``) of the
+    trajectories ``trajs`` of ``plant`` (module docstring), drawn in the report's style."""
     joints, units = tuple(plant.joints), tuple(plant.units)
     with figure_style():
+        if kind == "tracking_error":
+            return tracking_figure(trajs, joints, units, norm, dpi)
+        return panel_figure(kind, trajs, joints, units, dpi, tuple(plant.state_names),
+                            getattr(plant, "input_units", None))
+
+
+def write_joint_figures(directory, output, trajs, plant, norm) -> None:
+    """Every figure of ``output.figures`` (module docstring) into ``directory``."""
+    with figure_style():
         for kind, fname in output.figures.items():
-            if kind == "tracking_error":
-                fig = tracking_figure(trajs, joints, units, norm, output.dpi)
-            else:
-                fig = panel_figure(kind, trajs, joints, units, output.dpi,
-                                   tuple(plant.state_names), getattr(plant, "input_units", None))
-            save_for(fig, directory, fname, output)
+            save_for(joint_figure(kind, trajs, plant, norm, output.dpi), directory, fname,
+                     output)
 
 
 def write_joint_report(tmp, experiment, plant, trajs, rows, assumption: str) -> None:
