@@ -112,3 +112,25 @@ def test_plot_on_an_axes_needs_a_known_joint(arm, joint, says):
 
     with pytest.raises(ValueError, match=says.replace("(", r"\(").replace(")", r"\)")):
         arm[0].plot("phase", Figure().subplots(), joint=joint)
+
+
+def test_export_of_an_n_joint_run_has_the_time_series_columns(arm):
+    """``ffntsm export`` of the run directory: the .mat struct of each controller holds the
+    time series' columns, and the LaTeX table the metrics rows."""
+    from scipy.io import loadmat
+    from typer.testing import CliRunner
+
+    from ffntsm_cli.cli.main import app
+
+    result, out = arm
+    for fmt in ("mat", "latex"):
+        res = CliRunner().invoke(app, ["export", str(out), "--format", fmt])
+        assert res.exit_code == 0, res.output
+    mat = loadmat(out / "export" / "timeseries.mat")
+    for label, resp in result.trajectories.items():
+        struct = mat[label]
+        assert struct.dtype.names == resp.signals
+        for name in resp.signals:
+            assert np.array_equal(struct[name][0, 0].ravel(), resp[name]), (label, name)
+    tex = (out / "export" / "metrics.tex").read_text()
+    assert all(f"\n{label} & ok &" in tex for label in result.labels)
