@@ -523,3 +523,27 @@ def test_dry_run_validates_every_point_and_writes_nothing(tmp_path):
                               "--dry-run"])
     assert bad.exit_code == 1 and "must satisfy 1/2 < m2 < 1 (Theorem 2)" in bad.stderr
     assert not out.exists()
+
+
+def test_the_summary_median_of_an_even_count_is_the_mean_of_the_middle_two():
+    """``ffntsm sweep``'s table: min, median and max per controller over the ok points (a
+    failed or NaN point left out), the point of the minimum."""
+    from types import SimpleNamespace
+
+    from ffntsm_cli.cli.sweep import summary_table
+
+    experiment, _ = load_experiment(CONFIGS / "double_integrator.yaml")
+    label = experiment.controllers[0].label
+    values = [4.0, 1.0, 3.0, 2.0, math.nan]
+    rows = [{"label": label, "status": "ok", "point": k, "x": k, "convergence_time": v}
+            for k, v in enumerate(values)]
+    rows.append({"label": label, "status": "failed", "point": 5, "x": 5,
+                 "convergence_time": 0.5})
+    result = SimpleNamespace(spec=SimpleNamespace(metric="convergence_time"),
+                             experiment=experiment, points=6, run_dir="d", rows=rows,
+                             info={"axes": ["x"]})
+    table = summary_table(result)
+    row = [next(iter(col.cells)) for col in table.columns]
+    assert row[:3] == [label, "5", "1"]
+    assert [float(c) for c in row[3:6]] == [1.0, 2.5, 4.0]
+    assert row[6] == "1 (x=1)"
