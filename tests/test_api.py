@@ -205,10 +205,15 @@ def test_simulate_one_open_loop_double_integrator_is_the_straight_line():
 
 
 def test_simulate_one_raises_the_fault_naming_controller_and_time():
+    """The pendulum falls out of its valid region within a second: the horizon is 1 s (it was
+    2 s), below the engine's ``KERNEL_MIN_WORK``, so the numpy loop runs it and no kernel of
+    the open loop on the pendulum is compiled for this test alone (issue 15). The compiled
+    path's fault of the pendulum leaving its region, raised with its time, is
+    test_kernels.py's test_streaming_reports_each_failed_trajectory[kernel]."""
     with pytest.raises(ff.SimulationError) as info:
         ff.simulate_one({"type": "open_loop", "label": "falls"}, {"type": "inverted_pendulum"},
-                    x0=(1.4, 2.0), dt=0.001, t_final=2.0)
-    assert info.value.controller == "falls" and 0 < info.value.t < 2.0
+                    x0=(1.4, 2.0), dt=0.001, t_final=1.0)
+    assert info.value.controller == "falls" and 0 < info.value.t < 1.0
     assert "controller 'falls'" in str(info.value)
 
 

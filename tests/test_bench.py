@@ -213,10 +213,22 @@ def test_steps_run_counts_each_trajectory_up_to_its_fault():
     assert steps_run(status, fault_time, 1e-3, 500) == 500 + 2 + 0 + 500
 
 
-def test_the_evidence_part_times_each_controller_against_the_ideal_fixed_step():
-    config = find_config("fixed_time_evidence.yaml")
+def test_the_evidence_part_times_each_controller_against_the_ideal_fixed_step(tmp_path):
+    """On the evidence file with its four controllers replaced by two of the proposed law
+    (the file's and one with other gains): each controller is still timed on its own and the
+    ratio is still the sum over them, and both share one kernel (gains are data), the one the
+    chattering-columns tests compile, instead of three more kernels (issue 15) that only this
+    test compiled; the compiled peers' laws stay covered by test_kernels.py
+    (test_kernel_and_numpy_agree_on_simulation2) and their evidence by test_evidence.py."""
+    import yaml
+
+    doc = yaml.safe_load(find_config("fixed_time_evidence.yaml").read_text())
+    proposed = doc["controllers"][0]
+    doc["controllers"] = [proposed, {**proposed, "label": "proposed_k3", "k": 3}]
+    config = tmp_path / "evidence.yaml"
+    config.write_text(yaml.safe_dump(doc))
     rows, targets = evidence_part(config, n=4, fixed_horizon=0.01, log=lambda m: None)
-    labels = ("proposed", "polyakov", "zuo", "li")
+    labels = ("proposed", "proposed_k3")
     assert [r.method.split(":")[0] for r in rows] == [f"evidence {k}" for k in labels
                                                       for _ in range(2)]
     assert all(r.seconds > 0 for r in rows)

@@ -40,8 +40,9 @@ from ffntsm_cli.model.controllers.base import Controller, ControllerParams
 from ffntsm_cli.model.controllers.super_twisting import super_twisting_law
 from ffntsm_cli.model.errors import ConfigError, FfntsmError
 from ffntsm_cli.model.jit import jitable
+from ffntsm_cli.model.signals import Disturbance
 from tests.conftest import CONFIGS, one_config_error, write
-from tests.test_kernels import DI, DIST, SIN_REF, ZERO_D, ZERO_REF, controller
+from tests.test_kernels import DI, SIN_REF, ZERO_D, ZERO_REF, controller
 
 DT = 1e-3
 X0 = [[1.0, 0.0], [-0.5, 0.3]]
@@ -89,6 +90,13 @@ class BadCount(Counter):
 
 
 COUNTER = Counter(CounterParams(label="counter"))
+
+
+#: The disturbance of these runs: any one serves the properties below (discrete states on the
+#: sample clock, the two engines alike, the sampled super-twisting); this one, that of the
+#: chattering-columns tests, lets the continuous super-twisting on the double integrator share
+#: their two kernels (ideal and sampled) instead of compiling two more (issue 15).
+DIST = Disturbance("0.5*sin(2*t)")
 
 
 def _run(ctrl, engine, p=1, t_final=1.0, **kw):

@@ -229,8 +229,12 @@ def test_a_third_party_estimator_is_listed_and_its_file_runs(plugin_env, tmp_pat
 
     listed = _python(plugin_env, "-m", "ffntsm_cli", "list")
     assert listed.returncode == 0 and "eso" in listed.stdout, listed.stderr
-    res = _python(plugin_env, "-m", "ffntsm_cli", "run", EXAMPLE / "observe.yaml", "--out",
-                  tmp_path / "r")
+    # the file runs on the numpy loop: its kernel (the proposed law with the plugin's
+    # estimator) would be compiled for this test alone (issue 15); the plugin's estimator on
+    # the compiled path, equal to the numpy one, is test_a_third_party_estimator_runs_on_
+    # both_engines_alike's (examples/custom_estimator/compare_engines.py)
+    res = _python({**plugin_env, "FFNTSM_ENGINE": "numpy"}, "-m", "ffntsm_cli", "run",
+                  EXAMPLE / "observe.yaml", "--out", tmp_path / "r")
     assert res.returncode == 0, res.stderr
     row = next(csv.DictReader(open(tmp_path / "r" / "metrics.csv")))
     assert row["status"] == "ok" and float(row["convergence_time"]) < 6.0
