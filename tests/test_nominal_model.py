@@ -230,9 +230,16 @@ def test_run_without_model_and_with_the_plant_as_model_equal_the_committed_resul
 
 
 def test_a_model_in_the_file_changes_what_the_controller_sees(tmp_path):
-    cfg = write(tmp_path, yaml.safe_dump(_doc(model={"type": "double_integrator", "b": 2})))
+    """The file's first 1.5 s (of 6 s): the model acts from the first sample, and below the
+    engine's ``KERNEL_MIN_WORK`` both runs take the numpy loop instead of compiling a kernel
+    of the mismatched double integrator for this test alone (issue 15); the compiled path of
+    a model in the loop is test_kernel_and_numpy_agree_on_a_mismatched_pendulum's and the
+    linear-law tests' above."""
+    short = {"dt": 0.001, "t_final": 1.5}
+    cfg = write(tmp_path, yaml.safe_dump(_doc(model={"type": "double_integrator", "b": 2},
+                                              simulation=short)))
     res = run(cfg)
-    base = run(CONFIGS / "double_integrator.yaml")
+    base = run(write(tmp_path, yaml.safe_dump(_doc(simulation=short)), "base.yaml"))
     u, u0 = res.trajectories["proposed"].u, base.trajectories["proposed"].u
     assert np.max(np.abs(u - u0)) > 1e-2
     assert res.experiment.model.b == 2

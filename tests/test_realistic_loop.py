@@ -30,6 +30,7 @@ import yaml
 from ffntsm_cli.config import load_experiment
 from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.simulate import simulate
+from ffntsm_cli.model.signals import Disturbance
 from ffntsm_cli.report.tables import write_timeseries
 from tests.conftest import CONFIGS, one_config_error, write
 from tests.test_kernels import DI, DIST, PEND, SIN_REF, ZERO_D, ZERO_REF, controller
@@ -86,12 +87,22 @@ def test_over_a_period_the_input_is_held_and_the_plant_integrates_the_applied_on
     assert np.max(np.abs(np.diff(x2) - 1e-3 * u[:-1])) > 1e-3  # the command is not what acts
 
 
+#: The super-twisting case runs on the double integrator with the chattering-columns tests'
+#: disturbance: the property holds for any plant, and there both of its kernels (ideal and
+#: realistic) are already compiled, where on the pendulum the ideal one was compiled for this
+#: test alone (issue 15); the pendulum's realistic loop stays covered by the proposed case and
+#: by test_kernel_and_numpy_agree[super_twisting] below.
+NEUTRAL_CASES = {"proposed": (PROPOSED, PEND, DIST),
+                 "super_twisting": (ST, DI, Disturbance("0.5*sin(2*t)"))}
+
+
 @pytest.mark.parametrize("engine", ["numpy", "kernel"])
-@pytest.mark.parametrize("ctrl", [PROPOSED, ST], ids=["proposed", "super_twisting"])
-def test_the_realistic_loop_with_neutral_parts_is_the_ideal_loop_bit_for_bit(engine, ctrl):
+@pytest.mark.parametrize("case", sorted(NEUTRAL_CASES))
+def test_the_realistic_loop_with_neutral_parts_is_the_ideal_loop_bit_for_bit(engine, case):
+    ctrl, plant, dist = NEUTRAL_CASES[case]
     o = SimulationOptions(dt=1e-3, t_final=1.0, engine=engine)
-    ideal = simulate(PEND, ctrl, SIN_REF, DIST, [1.0, 0.5], o)
-    neutral = simulate(PEND, ctrl, SIN_REF, DIST, [1.0, 0.5], o.replace(actuator=NEUTRAL))
+    ideal = simulate(plant, ctrl, SIN_REF, dist, [1.0, 0.5], o)
+    neutral = simulate(plant, ctrl, SIN_REF, dist, [1.0, 0.5], o.replace(actuator=NEUTRAL))
     assert not o.realistic and o.replace(actuator=NEUTRAL).realistic
     assert ideal.u_applied is None
     for name in ("x1", "x2", "e1", "e2", "s", "u"):
