@@ -30,7 +30,9 @@ ARM = {
     "name": "arm_short",
     "plant": {"type": "two_link_arm", "form": "rigid_links", "m1": 1.0, "m2": 1.0},
     "reference": ["sin(0.5*pi*t)", "0.5*cos(0.5*pi*t)"],
-    "disturbance": ["0.5*sin(2*t) + 0.2*sin(q2)", "0.5*cos(2*t) + 0.2*sin(dq1)"],
+    # the disturbance of tests/test_joint_kernels.py (CASES["arm"]): the proposed controller's arm
+    # kernel is then theirs, not one more compiled for this run alone (issue 15)
+    "disturbance": ["0.5*sin(2*t) + 0.2*sin(q2)", "0.5*cos(2*t) + 0.1*dq1"],
     "initial_state": {"x1": [1.0, -0.5], "x2": [0.5, 0.0]},
     "controllers": [
         {"type": "proposed", "label": "proposed", "derivative_term": "exact",
@@ -168,7 +170,11 @@ def test_leaving_the_valid_region_is_a_fault_naming_controller_time_and_state(tm
             "reference": ["0", "0", "0"], "disturbance": ["0", "400", "0"],
             "initial_state": {"x1": [0, 0, 0], "x2": [0, 0, 0]},
             "controllers": [{"type": "proposed", "label": "p"}],
-            "simulation": {"dt": 0.001, "t_final": 2}}
+            "simulation": {"dt": 0.001, "t_final": 1}}  # it leaves within 0.1 s
+    # 1 s (it was 2 s): below the engine's KERNEL_MIN_WORK the numpy loop runs it, instead of
+    # a kernel of this disturbance compiled for this test alone (issue 15); the compiled
+    # engine's fault of the quadrotor leaving its region, word for word the numpy one's, is
+    # tests/test_joint_kernels.py's test_faults_match_the_numpy_engine[left the region]
     cfg = tmp_path / "q.yaml"
     cfg.write_text(yaml.safe_dump(quad))
     res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(tmp_path / "run")])
