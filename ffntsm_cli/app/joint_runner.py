@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.config import resolved_yaml
-from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
+from ffntsm_cli.engine import compile_ahead
+from ffntsm_cli.engine.joint_kernels import kernel_need, simulate_joints_compiled
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.errors import SimulationError
@@ -110,20 +111,23 @@ def execute_joint(experiment, progress=None):
     x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
     options = experiment.simulation.options()
     trajs, failures, timings, rows = {}, {}, {}, []
-    for vlaw in built.laws:
-        start = time.perf_counter()
-        if progress:
-            progress(vlaw.label, 0.0)
-        try:
-            trajs[vlaw.label] = simulate_joints_compiled(built.plant, vlaw, built.references,
-                                                         x0, options, built.disturbance)
-            rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
-        except SimulationError as exc:
-            failures[vlaw.label] = exc
-            rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
-        if progress:
-            progress(vlaw.label, 1.0)
-        timings[vlaw.label] = round(time.perf_counter() - start, 3)
+    needs = [kernel_need(built.plant, vlaw, built.references, x0, options, built.disturbance)
+             for vlaw in built.laws]
+    with compile_ahead.ahead(needs):  # the missing kernels compiled in child processes
+        for vlaw in built.laws:
+            start = time.perf_counter()
+            if progress:
+                progress(vlaw.label, 0.0)
+            try:
+                trajs[vlaw.label] = simulate_joints_compiled(
+                    built.plant, vlaw, built.references, x0, options, built.disturbance)
+                rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
+            except SimulationError as exc:
+                failures[vlaw.label] = exc
+                rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
+            if progress:
+                progress(vlaw.label, 1.0)
+            timings[vlaw.label] = round(time.perf_counter() - start, 3)
     return built, trajs, failures, timings, rows
 
 

@@ -22,6 +22,8 @@ from ffntsm_cli.app.metric_rows import metric_columns, metric_row, metric_rows
 from ffntsm_cli.app.rundir import check_run_dir, staged_dir
 from ffntsm_cli.config import load_experiment, resolved_yaml
 from ffntsm_cli.config.joint_models import is_joint_experiment
+from ffntsm_cli.engine import compile_ahead
+from ffntsm_cli.engine.kernel_choice import kernel_need
 from ffntsm_cli.engine.simulate import simulate
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
@@ -87,16 +89,21 @@ def simulate_all(experiment, built: Built, progress=None):
     """
     x0 = [experiment.initial_state.x1, experiment.initial_state.x2]
     trajs, failures, timings = {}, {}, {}
-    for run in built.runs:
-        ctrl = run.controller
-        start = time.perf_counter()
-        cb = (lambda frac, lab=ctrl.label: progress(lab, frac)) if progress else None
-        try:
-            trajs[ctrl.label] = simulate(run.plant, ctrl, built.reference, built.disturbance,
-                                         x0, experiment.run_options(), progress=cb, model=run.model)
-        except SimulationError as exc:
-            failures[ctrl.label] = exc
-        timings[ctrl.label] = round(time.perf_counter() - start, 3)
+    options = experiment.run_options()
+    needs = [kernel_need(run.plant, run.controller, built.reference, built.disturbance, x0,
+                         options, run.model) for run in built.runs]
+    with compile_ahead.ahead(needs):  # the missing kernels compiled in child processes
+        for run in built.runs:
+            ctrl = run.controller
+            start = time.perf_counter()
+            cb = (lambda frac, lab=ctrl.label: progress(lab, frac)) if progress else None
+            try:
+                trajs[ctrl.label] = simulate(run.plant, ctrl, built.reference,
+                                             built.disturbance, x0, experiment.run_options(),
+                                             progress=cb, model=run.model)
+            except SimulationError as exc:
+                failures[ctrl.label] = exc
+            timings[ctrl.label] = round(time.perf_counter() - start, 3)
     return trajs, failures, timings
 
 

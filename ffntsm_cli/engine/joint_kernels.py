@@ -193,12 +193,21 @@ def _printed(disturbance, joints) -> tuple[tuple | None, str | None]:
 def load(plant, vlaw, disturbance=None):
     """The compiled n-joint module of ``(law, plant, disturbance)``: ``(module or None,
     note)`` as :func:`ffntsm_cli.engine.kernels.load`."""
+    need, why = plan(plant, vlaw, disturbance)
+    if need is None:
+        return None, why
+    jit.register_all()
+    return kernels.load_source(*need)
+
+
+def plan(plant, vlaw, disturbance=None):
+    """``(Need, "")`` of the module :func:`load` loads (:class:`ffntsm_cli.engine.kernels.
+    Need`), without building it, or ``(None, why)``."""
     if not jit.numba_available():
         return None, "numba is not installed (or FFNTSM_ENGINE=numpy)"
     texts, why = _printed(disturbance, tuple(plant.joints))
     if why is not None:
         return None, why
-    jit.register_all()
     kind = type(plant)
     sizes = (vlaw.params.shape[1], np.asarray(plant.parameter_vector()).size, vlaw.nz)
     named = module_source(vlaw.law, kind.joint_terms, kind.joint_valid, tuple(plant.joints),
@@ -206,7 +215,21 @@ def load(plant, vlaw, disturbance=None):
     if named is None:
         return None, "the law or the plant's joint terms are not module-level functions"
     name, src = named
-    return kernels.load_source(name, src, functools.partial(_warm, n=plant.dof, sizes=sizes))
+    return kernels.Need(name, src, functools.partial(_warm, n=plant.dof, sizes=sizes)), ""
+
+
+def kernel_need(plant, vlaw, references, x0, options, disturbance=None):
+    """The :class:`~ffntsm_cli.engine.kernels.Need` of :func:`simulate_joints_compiled` with
+    these arguments, or None when it would load none (numpy engine, a small run, no kernel;
+    bad arguments: the run itself reports them)."""
+    try:
+        n, x0, _ = checked_call(plant, vlaw, references, x0, options)
+    except Exception:  # noqa: BLE001 - the run raises it with its message
+        return None
+    if options.engine == "numpy" or (options.engine == "auto" and options.record
+                                     and x0.shape[0] * (options.steps + 1) < KERNEL_MIN_WORK):
+        return None
+    return plan(plant, vlaw, disturbance)[0]
 
 
 def _warm(module, n, sizes) -> None:

@@ -48,6 +48,7 @@ import sys
 import threading
 import types
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -55,6 +56,7 @@ from ffntsm_cli.engine import drive as drive_module
 from ffntsm_cli.engine import loop as loop_module
 from ffntsm_cli.engine import realistic as realistic_module
 from ffntsm_cli.engine import steps as steps_module
+from ffntsm_cli.engine.kernel_hash import called_modules, qualified, source_hash
 from ffntsm_cli.engine.kernel_run import INLINE_STEPS, execute  # noqa: F401 - this module's API
 from ffntsm_cli.engine.loop import OUT_FIELDS
 from ffntsm_cli.engine.workers import THREADS_ENV, threads  # noqa: F401 - this module's API
@@ -63,7 +65,8 @@ from ffntsm_cli.model.cache import CACHE_ENV, cache_dir  # noqa: F401 - part of 
 from ffntsm_cli.model.estimators import base as estimator_base
 from ffntsm_cli.model.estimators import high_gain, levant
 
-__all__ = ["OUT_FIELDS", "execute", "load", "module_source", "specialized_source", "threads"]
+__all__ = ["OUT_FIELDS", "Need", "execute", "load", "module_source", "plan", "specialized_source",
+           "threads"]
 
 #: The functions that take the plugin's callables (``law, terms, valid, dist``) or the
 #: engine's (``point_at, check, tick``) as arguments, and those the engine's callables are;
@@ -197,31 +200,12 @@ _LOCK = threading.Lock()
 _LOADED: dict[tuple, object] = {}
 _FAILED: dict[tuple, str] = {}
 _NOTES: dict[tuple, str] = {}
+#: Kernels a child process is building (:mod:`ffntsm_cli.engine.compile_ahead`): name -> an
+#: event set once the child is done with it; :func:`load_source` waits for it, then loads.
+PENDING: dict[str, threading.Event] = {}
 
 
-def _qualified(fn) -> tuple[str, str] | None:
-    mod, name = getattr(fn, "__module__", None), getattr(fn, "__qualname__", "")
-    if not mod or not name.isidentifier() or getattr(sys.modules.get(mod), name, None) is not fn:
-        return None
-    return mod, name
-
-
-@functools.cache
-def _source_hash(modules: tuple[str, ...]) -> str:
-    h = hashlib.sha256()
-    import numba
-
-    h.update(f"numba {numba.__version__} python {sys.version}".encode())
-    for name in sorted(set(modules)):
-        path = getattr(sys.modules.get(name), "__file__", None)
-        h.update(name.encode())
-        if path and os.path.exists(path):
-            h.update(Path(path).read_bytes())
-    return h.hexdigest()
-
-
-#: The helpers :mod:`ffntsm_cli.engine.joint_kernels` shares, by public names.
-qualified, source_hash = _qualified, _source_hash
+_qualified, _source_hash = qualified, source_hash  # shared with joint_kernels
 
 
 @functools.lru_cache(maxsize=256)
@@ -285,27 +269,6 @@ def source_modules(law, terms, valid, *more) -> tuple[str, ...]:
                          *plugin} - {""}))
 
 
-def called_modules(functions) -> set[str]:
-    """The modules of ``functions`` and of every Python function they call (or name) through
-    their globals, transitively: a law whose helper lives in another module (a discrete law
-    built on a continuous one, say) has that module hashed too, so a change there makes a new
-    kernel. Compiled dispatchers, ufuncs and modules are not followed (numpy's ``np.sign`` is
-    not a plugin's code)."""
-    out, seen, todo = set(), set(), list(functions)
-    while todo:
-        fn = todo.pop()
-        if not isinstance(fn, types.FunctionType) or id(fn) in seen:
-            continue
-        seen.add(id(fn))
-        out.add(fn.__module__ or "")
-        codes = [fn.__code__]
-        while codes:
-            code = codes.pop()
-            codes.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
-            todo.extend(fn.__globals__.get(name) for name in code.co_names)
-    return out - {""}
-
-
 def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
          model=None, realistic: bool = False, constants: tuple[str, ...] = (), estimator=None,
          discrete: int = 0):
@@ -336,9 +299,31 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
         The cache directory or one of this kernel's entries is unsafe
         (:func:`ffntsm_cli.model.cache.checked`): nothing is loaded from it.
     """
+    need, why = plan(law, terms, valid, first_order, dist, sizes, model, realistic, constants,
+                     estimator, discrete)
+    if need is None:
+        return None, why
+    jit.register_all()
+    return load_source(*need)
+
+
+class Need(NamedTuple):
+    """A kernel a run needs: the arguments of :func:`load_source` (a child process can build
+    it from them alone: :mod:`ffntsm_cli.engine.compile_ahead`)."""
+
+    name: str
+    src: str
+    warm: object
+    key: object = None
+
+
+def plan(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int, int],
+         model=None, realistic: bool = False, constants: tuple[str, ...] = (), estimator=None,
+         discrete: int = 0) -> tuple[Need | None, str]:
+    """``(Need, "")`` of the kernel :func:`load` of the same arguments loads, without building
+    or loading it, or ``(None, why)`` when there is none (the reasons of :func:`load`)."""
     if not jit.numba_available():
         return None, "numba is not installed (or FFNTSM_ENGINE=numpy)"
-    jit.register_all()
     sizes = tuple(int(v) for v in sizes)
     model = None if model is None else (model[0], int(model[1]))
     constants = tuple(constants)
@@ -349,7 +334,7 @@ def load(law, terms, valid, first_order: bool, dist: str, sizes: tuple[int, int,
         return None, "the law, plant terms or estimator are not module-level functions"
     name, src = named
     sizes = (*sizes, 0 if model is None else model[1], len(constants), int(discrete))
-    return load_source(name, src, functools.partial(_warm, sizes=sizes), (name, sizes))
+    return Need(name, src, functools.partial(_warm, sizes=sizes), (name, sizes)), ""
 
 
 def load_source(name: str, src: str, warm, key=None):
@@ -359,6 +344,9 @@ def load_source(name: str, src: str, warm, key=None):
     those of :func:`load`, which calls it; so does :mod:`ffntsm_cli.engine.joint_kernels`.
     Returns ``(module or None, note)``; raises :class:`~ffntsm_cli.model.cache.CacheError`."""
     key = name if key is None else key
+    child = PENDING.get(name)
+    while child is not None and not child.wait(0.25):  # a child process is building it
+        pass
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key], _NOTES[key]

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ParameterBlock", "controller_state", "discrete_state", "numpy_functions",
-           "numpy_terms", "pure"]
+__all__ = ["ParameterBlock", "constants_of", "controller_state", "discrete_state",
+           "numpy_functions", "numpy_terms", "pure"]
 
 
 def pure(plugin):
@@ -284,3 +284,21 @@ def numpy_terms(plant):
         return pk.terms(q, t, y1, y1) if first_order else pk.terms(q, 0.0, y1, y2)
 
     return terms
+
+
+def constants_of(reference, disturbance) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The named constants of the signals: ``(names, the file's values)`` of the disturbance,
+    else of the reference (empty for plain callables).
+
+    Raises
+    ------
+    ValueError
+        When both have constants and they differ.
+    """
+    got = [(tuple(getattr(x, "names", ())), tuple(getattr(x, "values", ())))
+           for x in (disturbance, reference)]
+    with_names = [g for g in got if g[0]]
+    if len({g for g in with_names}) > 1:
+        raise ValueError(f"the reference and the disturbance have different named constants: "
+                         f"{with_names[1]} and {with_names[0]}")
+    return with_names[0] if with_names else ((), ())

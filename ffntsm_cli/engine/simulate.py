@@ -31,10 +31,16 @@ from dataclasses import replace
 import numpy as np
 
 from ffntsm_cli.engine import steps
+from ffntsm_cli.engine.kernel_choice import KERNEL_MIN_WORK, kernel_for
 from ffntsm_cli.engine.loop import NOUT, OUT_FIELDS
 from ffntsm_cli.engine.numpy_driver import reason, run_numpy
 from ffntsm_cli.engine.options import ENGINES, SimulationOptions
-from ffntsm_cli.engine.parameters import ParameterBlock, controller_state, discrete_state, pure
+from ffntsm_cli.engine.parameters import (
+    ParameterBlock,
+    constants_of,
+    controller_state,
+    discrete_state,
+)
 from ffntsm_cli.engine.realistic import control_args, estimator_functions, sensor_args
 from ffntsm_cli.engine.results import RECORDED, SIGNALS, Summary, Trajectory
 from ffntsm_cli.engine.steps import (
@@ -46,12 +52,9 @@ from ffntsm_cli.engine.steps import (
 )
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
 
-__all__ = ["B_MIN", "BLOWUP", "ENGINES", "METHODS", "RECORDED", "ParameterBlock",
+__all__ = ["B_MIN", "BLOWUP", "ENGINES", "KERNEL_MIN_WORK", "METHODS", "RECORDED", "ParameterBlock",
            "SimulationOptions", "Summary", "Trajectory", "constants_of", "simulate"]
 
-#: ``auto`` runs the numpy loop below this much work (trajectory-steps, weighted for batches;
-#: see :func:`_work`): about 0.3 s of numpy, what loading numba and a cached kernel costs.
-KERNEL_MIN_WORK = 2000
 
 
 def simulate(plant, controller, reference, disturbance, x0, options: SimulationOptions, *,
@@ -151,24 +154,6 @@ def simulate(plant, controller, reference, disturbance, x0, options: SimulationO
                                    progress, parameters, model, (tid, seeds))
 
 
-def constants_of(reference, disturbance) -> tuple[tuple[str, ...], tuple[float, ...]]:
-    """The named constants of the signals: ``(names, the file's values)`` of the disturbance,
-    else of the reference (empty for plain callables).
-
-    Raises
-    ------
-    ValueError
-        When both have constants and they differ.
-    """
-    got = [(tuple(getattr(x, "names", ())), tuple(getattr(x, "values", ())))
-           for x in (disturbance, reference)]
-    with_names = [g for g in got if g[0]]
-    if len({g for g in with_names}) > 1:
-        raise ValueError(f"the reference and the disturbance have different named constants: "
-                         f"{with_names[1]} and {with_names[0]}")
-    return with_names[0] if with_names else ((), ())
-
-
 def _check_model(plant, model, controller, options) -> None:
     """A nominal model the engine can run: of the plant's order, on a fixed-step integrator."""
     if bool(model.first_order) != bool(plant.first_order):
@@ -218,7 +203,7 @@ def _fixed_step(plant, controller, reference, disturbance, x0, options, progress
 
     module, note = None, "engine: numpy requested"
     if engine != "numpy":
-        module, note = _kernel_for(plant, controller, disturbance, x0.shape[0], n, engine,
+        module, note = kernel_for(plant, controller, disturbance, x0.shape[0], n, engine,
                                    parameters, z0, model, o.realistic, names,
                                    estimator_functions(o), zd0.shape[1])
         if module is None and engine == "kernel":
@@ -381,38 +366,6 @@ def _reference_grid(reference, n, dt, offset, w=()):
         _GRIDS.pop(next(iter(_GRIDS)))
     _GRIDS[key] = (reference, grid)
     return grid
-
-
-def _work(n_traj: int, n: int, groups: int = 1) -> float:
-    """Trajectory-steps as the numpy loop feels them: its cost per step is a fixed overhead
-    per group of trajectories sharing their parameters (it runs each group apart,
-    :meth:`ParameterBlock.groups`) plus a small share per trajectory (about 400 trajectories
-    double it)."""
-    return (n + 1) * (groups + n_traj / 400.0)
-
-
-def _kernel_for(plant, controller, disturbance, n_traj, n, engine, parameters, z0, model=None,
-                realistic=False, names=(), estimator=None, nd=0):
-    """The kernel module for this run, or ``(None, why not)``."""
-    if engine == "auto" and _work(n_traj, n, len(np.unique(parameters.index))) < KERNEL_MIN_WORK:
-        return None, f"run below {KERNEL_MIN_WORK} steps of work: the numpy loop is quicker"
-    ck, pk = pure(controller), pure(plant)
-    src = disturbance.kernel_source()
-    if ck is None:
-        return None, f"controller {type(controller).__name__} has no pure law (kernel())"
-    if pk is None:
-        return None, f"plant {type(plant).__name__} has no pure terms (kernel())"
-    mk = None if model is None else pure(model)
-    if model is not None and mk is None:
-        return None, f"model {type(model).__name__} has no pure terms (kernel())"
-    if src is None:
-        return None, "the disturbance has no printable expression"
-    from ffntsm_cli.engine import kernels
-
-    sizes = (parameters.controller.shape[1], parameters.plant.shape[1], z0.shape[1])
-    return kernels.load(ck.law, pk.terms, pk.valid, pk.first_order, src, sizes,
-                        None if mk is None else (mk.terms, parameters.model.shape[1]), realistic,
-                        constants=names, estimator=estimator, discrete=nd)
 
 
 def _selection(t_rec, dt_rec, sample_step, window):
