@@ -125,6 +125,7 @@ def test_ctrl_c_while_waiting_for_a_child_stops_it(fresh, children, monkeypatch,
     that no process is left)."""
     monkeypatch.setattr(compile_ahead, "COMMAND",
                         (sys.executable, "-c", "import time; time.sleep(120)"))
+    monkeypatch.setenv(compile_ahead.WORKERS_ENV, "1")
     fresh("cache")
     need = kernels.Need("ffntsm_kernel_never", "x = 1\n", None)
     timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
@@ -137,10 +138,17 @@ def test_ctrl_c_while_waiting_for_a_child_stops_it(fresh, children, monkeypatch,
     assert not kernels.PENDING
 
 
-def test_how_many_children(monkeypatch):
+@pytest.mark.parametrize("load, expected", [(0.0, 4), (0.4, 4), (1.6, 2), (2.6, 0), (9.0, 0)])
+def test_by_default_one_child_per_idle_core_and_none_below_two(monkeypatch, load, expected):
     monkeypatch.delenv(compile_ahead.WORKERS_ENV, raising=False)
-    assert compile_ahead.workers(100) == (os.cpu_count() or 1)
-    assert compile_ahead.workers(1) == 1
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, 0.0, 0.0))
+    assert compile_ahead.workers(100) == expected
+    assert compile_ahead.workers(1) == min(1, expected)
+
+
+def test_the_variable_sets_the_children_whatever_the_load(monkeypatch):
+    monkeypatch.setattr(os, "getloadavg", lambda: (50.0, 0.0, 0.0))
     for text, expected in (("0", 0), ("3", 2), ("1", 1), ("two", 0), (" 2 ", 2)):
         monkeypatch.setenv(compile_ahead.WORKERS_ENV, text)
         assert compile_ahead.workers(2) == expected, text

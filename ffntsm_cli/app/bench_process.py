@@ -2,8 +2,9 @@
 dependencies in a new process, in the same run.
 
 * ``ffntsm run configs/sip_compare.yaml``: cold (the kernel cache, ``FFNTSM_KERNEL_CACHE``,
-  an empty temporary directory: every kernel compiled) and warm (the same cache again, best
-  of the reruns);
+  an empty temporary directory: every kernel compiled, by child processes:
+  :mod:`ffntsm_cli.engine.compile_ahead`), warm (the same cache again, best of the reruns),
+  and cold again without the children (``FFNTSM_COMPILE_WORKERS=0``, :data:`SERIAL`);
 * the import of ffntsm's dependencies (:data:`DEPENDENCIES`) by a new Python process, best of
   :data:`FLOOR_REPEAT`: the yardstick of the warm run (:data:`WARM_TARGET`);
 * ``ffntsm sweep`` of 10^4 initial states (:data:`SWEEP_ARGS`), with the full sweep;
@@ -27,6 +28,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ffntsm_cli.app.bench_table import Row, information, ratio, target
+from ffntsm_cli.engine import compile_ahead
 
 #: What the dependency floor imports, in a new process (matplotlib: what ffntsm draws with).
 DEPENDENCIES = ("import numpy, matplotlib.figure, matplotlib.backends.backend_agg, pydantic, "
@@ -37,6 +39,8 @@ FLOOR_REPEAT = 5
 WARM_TARGET = 1.5
 #: ... and a cold one at most this many times the warm one.
 COLD_TARGET = 2.0
+#: The environment of the cold run without child processes (the build before issue 15).
+SERIAL = {"FFNTSM_COMPILE_WORKERS": "0"}
 #: ``ffntsm sweep`` over a 100 x 100 grid of initial states of Simulation 2, 10 s at 1 ms.
 SWEEP_ARGS = ["--workers", "2", "--over", "initial_state.x1=linspace(-1.2, 1.2, 100)",
               "--over", "initial_state.x2=linspace(-1, 1, 100)",
@@ -72,17 +76,18 @@ def best(timings) -> Timing:
     return Timing(min(t.wall for t in timings), min(t.cpu for t in timings))
 
 
-def time_command(args: list[str], cache: Path, ok_codes=(0,)) -> Timing:
+def time_command(args: list[str], cache: Path, ok_codes=(0,), env=None) -> Timing:
     """Wall and CPU seconds of ``python -m ffntsm_cli ARGS`` as a new process, with the kernel
-    cache at ``cache``. The CPU seconds do not depend on what else the cores run (much less
-    than the wall seconds do): they are what the command costs on idle cores.
+    cache at ``cache`` (and the variables ``env`` set). The CPU seconds do not depend on what
+    else the cores run (much less than the wall seconds do): they are what the command costs
+    on idle cores (the kernels compiled by child processes included).
 
     Raises
     ------
     RuntimeError
         When the command exits with a code not in ``ok_codes`` (its last stderr line).
     """
-    env = {**os.environ, "FFNTSM_KERNEL_CACHE": str(cache)}
+    env = {**os.environ, **(env or {}), "FFNTSM_KERNEL_CACHE": str(cache)}
     t0, c0 = time.perf_counter(), _children_cpu()
     res = subprocess.run([sys.executable, "-m", "ffntsm_cli", *args], env=env,
                          capture_output=True, text=True)
@@ -93,10 +98,10 @@ def time_command(args: list[str], cache: Path, ok_codes=(0,)) -> Timing:
     return Timing(sec, cpu)
 
 
-def time_run(config: Path, cache: Path, out: Path) -> Timing:
+def time_run(config: Path, cache: Path, out: Path, env=None) -> Timing:
     """Wall and CPU seconds of ``ffntsm run CONFIG --out OUT --force`` (see
     :func:`time_command`)."""
-    return time_command(["run", str(config), "--out", str(out), "--force"], cache)
+    return time_command(["run", str(config), "--out", str(out), "--force"], cache, env=env)
 
 
 def dependency_floor(repeat: int = FLOOR_REPEAT) -> Timing:
@@ -145,16 +150,22 @@ def process_part(config: Path, repeat: int, sweep: bool, log=print,
     rows, targets = [], []
     with tempfile.TemporaryDirectory() as tmp:
         log("timing `ffntsm run` as a new process: cold, then warm")
+        children = compile_ahead.workers(4)  # what the cold run starts at this load
         cold = time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
         warm = best(time_run(config, Path(tmp) / "cache", Path(tmp) / "run")
                     for _ in range(max(2, repeat)))
+        serial = time_run(config, Path(tmp) / "cache-serial", Path(tmp) / "run", SERIAL)
         floor = dependency_floor()
         swept = (time_command(["sweep", str(proposed), "--out", str(Path(tmp) / "sweep"),
                                *SWEEP_ARGS], Path(tmp) / "cache")
                  if sweep and proposed.is_file() else None)
     rows.append(Row("ffntsm run configs/sip_compare.yaml, cold", 10.0, cold.wall, math.nan,
                     note="a new process, FFNTSM_KERNEL_CACHE an empty temporary directory: "
-                         f"4 kernels compiled; CPU {cold.cpu:.2f} s"))
+                         f"4 kernels compiled, by {children} child processes (0: the "
+                         f"cores are busy, compile_ahead.workers); CPU {cold.cpu:.2f} s"))
+    rows.append(Row("ffntsm run configs/sip_compare.yaml, cold, serial", 10.0, serial.wall,
+                    math.nan, note="the same with FFNTSM_COMPILE_WORKERS=0: the 4 kernels "
+                                   f"compiled one after another; CPU {serial.cpu:.2f} s"))
     rows.append(Row("ffntsm run configs/sip_compare.yaml, warm", 10.0, warm.wall, math.nan,
                     note=f"a new process, kernels cached (best of {max(2, repeat)}); CPU "
                          f"{warm.cpu:.2f} s"))
@@ -162,6 +173,8 @@ def process_part(config: Path, repeat: int, sweep: bool, log=print,
                     note=f"a new process, best of {FLOOR_REPEAT}: python -c '{DEPENDENCIES}'; "
                          f"CPU {floor.cpu:.2f} s"))
     targets += process_targets(cold, warm, floor)
+    targets.append(information("run sip_compare.yaml cold serial / warm (wall)",
+                               ratio(serial.wall, warm.wall)))
     if swept is not None:
         rows.append(Row("ffntsm sweep sip_proposed.yaml, 100 x 100 initial states", 10.0,
                         swept.wall, math.nan,

@@ -20,14 +20,18 @@ A child that fails, is killed or never starts gives its remaining kernels back: 
 process then compiles them itself, as without children, and the run goes on. Leaving the
 block (the end of the run, an error, Ctrl-C, SIGTERM) stops every child still running and
 waits for it, so no process is left behind. When every kernel is cached (a warm run) no child
-is started. ``FFNTSM_COMPILE_WORKERS=0`` turns this off (every kernel compiled by the main
-process, one after another); a number caps the children (default ``os.cpu_count()``).
+is started. By default there is one child per idle core (``os.cpu_count()`` less the load
+average), and none when fewer than two cores are idle: on busy cores a child's start-up (a
+Python with numpy and numba, about 2 s of CPU) is only added to the same compile work.
+``FFNTSM_COMPILE_WORKERS=0`` turns this off (every kernel compiled by the main process, one
+after another); ``FFNTSM_COMPILE_WORKERS=N`` starts up to N children whatever the load.
 """
 
 from __future__ import annotations
 
 import contextlib
 import importlib
+import math
 import os
 import pickle
 import re
@@ -41,20 +45,34 @@ from ffntsm_cli.engine import kernels
 from ffntsm_cli.model import cache
 
 #: Environment variable: the most child processes compiling kernels (``0``: none, the main
-#: process compiles every kernel itself; default ``os.cpu_count()``).
+#: process compiles every kernel itself; default: the idle cores, :func:`workers`).
 WORKERS_ENV = "FFNTSM_COMPILE_WORKERS"
+#: Without ``$FFNTSM_COMPILE_WORKERS``, children only when at least this many cores are idle.
+MIN_IDLE = 2
 #: The command of a child (it reads its kernels on stdin); tests replace it.
 COMMAND = (sys.executable, "-m", "ffntsm_cli.engine.compile_ahead")
 
 
 def workers(needed: int) -> int:
-    """How many children compile ``needed`` kernels: ``$FFNTSM_COMPILE_WORKERS`` (default
-    ``os.cpu_count()``), at most ``needed``; 0 when it is ``0`` or not a whole number."""
+    """How many children compile ``needed`` kernels: ``$FFNTSM_COMPILE_WORKERS`` when set (0,
+    or not a whole number: none), else the idle cores, ``os.cpu_count()`` less the 1-minute load
+    average, rounded, or none when fewer than :data:`MIN_IDLE` are idle (children on busy
+    cores only add their start-up to the work: the main process compiles faster alone);
+    at most ``needed``."""
     text = os.environ.get(WORKERS_ENV, "").strip()
-    try:
-        most = int(text) if text else (os.cpu_count() or 1)
-    except ValueError:
-        most = 0
+    if text:
+        try:
+            most = int(text)
+        except ValueError:
+            most = 0
+    else:
+        cores = os.cpu_count() or 1
+        try:
+            load = os.getloadavg()[0]
+        except (AttributeError, OSError):  # pragma: no cover - not POSIX
+            load = 0.0
+        most = math.floor(cores - load + 0.5)
+        most = most if most >= MIN_IDLE else 0
     return max(0, min(most, needed))
 
 
