@@ -138,17 +138,39 @@ def test_ctrl_c_while_waiting_for_a_child_stops_it(fresh, children, monkeypatch,
     assert not kernels.PENDING
 
 
-@pytest.mark.parametrize("load, expected", [(0.0, 4), (0.4, 4), (1.6, 2), (2.6, 0), (9.0, 0)])
-def test_by_default_one_child_per_idle_core_and_none_below_two(monkeypatch, load, expected):
+@pytest.mark.parametrize("idle, expected", [(4.0, 4), (3.6, 4), (2.4, 2), (1.4, 0), (0.0, 0)])
+def test_by_default_one_child_per_idle_core_and_none_below_two(monkeypatch, idle, expected):
     monkeypatch.delenv(compile_ahead.WORKERS_ENV, raising=False)
-    monkeypatch.setattr(os, "cpu_count", lambda: 4)
-    monkeypatch.setattr(os, "getloadavg", lambda: (load, 0.0, 0.0))
+    monkeypatch.setattr(compile_ahead, "idle_cores", lambda: idle)
     assert compile_ahead.workers(100) == expected
     assert compile_ahead.workers(1) == min(1, expected)
+    assert compile_ahead.workers(0) == 0
+
+
+def test_idle_cores_is_a_share_of_the_cores(monkeypatch):
+    """Between 0 and the core count; a core kept busy by this test is not idle."""
+    cores = os.cpu_count() or 1
+    assert 0.0 <= compile_ahead.idle_cores(0.05) <= cores + 1e-9
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            pass
+
+    spinner = threading.Thread(target=spin)
+    spinner.start()
+    try:
+        assert compile_ahead.idle_cores(0.3) <= cores - 0.5
+    finally:
+        stop.set()
+        spinner.join()
+    monkeypatch.setattr(compile_ahead, "_cpu_times", lambda: None)  # not Linux: load average
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.5, 0.0, 0.0))
+    assert compile_ahead.idle_cores() == cores - 0.5
 
 
 def test_the_variable_sets_the_children_whatever_the_load(monkeypatch):
-    monkeypatch.setattr(os, "getloadavg", lambda: (50.0, 0.0, 0.0))
+    monkeypatch.setattr(compile_ahead, "idle_cores", lambda: 0.0)
     for text, expected in (("0", 0), ("3", 2), ("1", 1), ("two", 0), (" 2 ", 2)):
         monkeypatch.setenv(compile_ahead.WORKERS_ENV, text)
         assert compile_ahead.workers(2) == expected, text

@@ -20,9 +20,11 @@ A child that fails, is killed or never starts gives its remaining kernels back: 
 process then compiles them itself, as without children, and the run goes on. Leaving the
 block (the end of the run, an error, Ctrl-C, SIGTERM) stops every child still running and
 waits for it, so no process is left behind. When every kernel is cached (a warm run) no child
-is started. By default there is one child per idle core (``os.cpu_count()`` less the load
-average), and none when fewer than two cores are idle: on busy cores a child's start-up (a
-Python with numpy and numba, about 2 s of CPU) is only added to the same compile work.
+is started. By default there is one child per idle core (measured over 0.1 s when kernels are
+missing: :func:`idle_cores`), and none when fewer than two cores are idle: on busy cores a
+child's start-up (a Python with numpy and numba, about 1.5 s of CPU) is only added to the same
+compile work (with Linux's autogroup scheduling the cores are shared between sessions, not
+processes: on a busy machine a run's children get no more CPU than the run alone).
 ``FFNTSM_COMPILE_WORKERS=0`` turns this off (every kernel compiled by the main process, one
 after another); ``FFNTSM_COMPILE_WORKERS=N`` starts up to N children whatever the load.
 """
@@ -39,6 +41,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 from ffntsm_cli.engine import kernels
@@ -55,10 +58,11 @@ COMMAND = (sys.executable, "-m", "ffntsm_cli.engine.compile_ahead")
 
 def workers(needed: int) -> int:
     """How many children compile ``needed`` kernels: ``$FFNTSM_COMPILE_WORKERS`` when set (0,
-    or not a whole number: none), else the idle cores, ``os.cpu_count()`` less the 1-minute load
-    average, rounded, or none when fewer than :data:`MIN_IDLE` are idle (children on busy
-    cores only add their start-up to the work: the main process compiles faster alone);
-    at most ``needed``."""
+    or not a whole number: none), else the idle cores now (:func:`idle_cores`), rounded, or
+    none when fewer than :data:`MIN_IDLE` are idle (children on busy cores only add their
+    start-up to the work: the main process compiles as fast alone); at most ``needed``."""
+    if needed <= 0:
+        return 0
     text = os.environ.get(WORKERS_ENV, "").strip()
     if text:
         try:
@@ -66,14 +70,37 @@ def workers(needed: int) -> int:
         except ValueError:
             most = 0
     else:
-        cores = os.cpu_count() or 1
-        try:
-            load = os.getloadavg()[0]
-        except (AttributeError, OSError):  # pragma: no cover - not POSIX
-            load = 0.0
-        most = math.floor(cores - load + 0.5)
+        most = math.floor(idle_cores() + 0.5)
         most = most if most >= MIN_IDLE else 0
     return max(0, min(most, needed))
+
+
+def idle_cores(seconds: float = 0.1) -> float:
+    """The cores idle over the next ``seconds`` (Linux: ``/proc/stat``'s idle and iowait
+    share of all CPU time, times ``os.cpu_count()``; elsewhere ``os.cpu_count()`` less the
+    1-minute load average). The load average lags a minute behind: a command just ended would
+    make idle cores look busy; the sample does not."""
+    cores = os.cpu_count() or 1
+    first = _cpu_times()
+    if first is not None:
+        time.sleep(seconds)
+        second = _cpu_times()
+        if second is not None and second[1] > first[1]:
+            return cores * (second[0] - first[0]) / (second[1] - first[1])
+    try:
+        return cores - os.getloadavg()[0]
+    except (AttributeError, OSError):  # pragma: no cover - not POSIX
+        return float(cores)
+
+
+def _cpu_times() -> tuple[int, int] | None:
+    """``(idle + iowait, total)`` jiffies of all CPUs from ``/proc/stat``, or None."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            fields = [int(v) for v in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+    return (fields[3] + fields[4], sum(fields)) if len(fields) == 8 else None
 
 
 def cached(base: Path, name: str) -> bool:
@@ -107,14 +134,14 @@ def _start(needs) -> list:
         if need is not None and need.name not in seen:
             seen.add(need.name)
             todo.append(need)
-    if not todo or workers(len(todo)) == 0:
+    if not todo or os.environ.get(WORKERS_ENV, "").strip() == "0":
         return []
     try:
         base = kernels.cache_dir()
     except cache.CacheError:
         return []  # the main process reports it when it loads its first kernel
     todo = [need for need in todo if not cached(base, need.name)]
-    n = workers(len(todo))
+    n = workers(len(todo))  # a warm run (nothing missing) does not even sample the cores
     return [Child(todo[i::n], base) for i in range(n)]
 
 
