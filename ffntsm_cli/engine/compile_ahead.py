@@ -22,7 +22,7 @@ block (the end of the run, an error, Ctrl-C, SIGTERM) stops every child still ru
 waits for it, so no process is left behind. When every kernel is cached (a warm run) no child
 is started. By default there is one child per idle core (measured over 0.1 s when kernels are
 missing: :func:`idle_cores`), and none when fewer than two cores are idle: on busy cores a
-child's start-up (a Python with numpy and numba, about 1.5 s of CPU) is only added to the same
+child's start-up (a Python with numpy and numba, 1.5-2 s of CPU) is only added to the same
 compile work (with Linux's autogroup scheduling the cores are shared between sessions, not
 processes: on a busy machine a run's children get no more CPU than the run alone).
 ``FFNTSM_COMPILE_WORKERS=0`` turns this off (every kernel compiled by the main process, one
