@@ -141,7 +141,8 @@ def test_maps_by_joint_name_resolve_to_the_lists():
 @pytest.mark.parametrize("change, where", [
     ({"initial_state": {"x1": 1.0, "x2": 0.5}},
      "initial_state.x1 = 1.0: one value for the 2 joints"),
-    ({"model": {"type": "two_link_arm"}}, "model: not supported for plants of n > 1 joints"),
+    ({"cases": [{"name": "a", "plant": {"m1": 2.0}}]},
+     "cases: not supported for plants of n > 1 joints"),
     ({"metrics": {"threshold": [0.1, 0.1, 0.1]}}, "metrics.threshold: 3 values for the 2 joints"),
     ({"controllers": [{"type": "proposed", "label": "p", "switching": ["sign", "smooth"]}]},
      "controllers[0].switching: chooses the law"),

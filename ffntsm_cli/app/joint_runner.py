@@ -18,7 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.config import resolved_yaml
+from ffntsm_cli.config.joint_realism import is_realistic, run_arguments
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
+from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.errors import SimulationError
@@ -32,6 +34,9 @@ from ffntsm_cli.report.tables import write_csv
 #: The assumption every per-joint bound rests on (docstrings of the controllers' bounds).
 ASSUMPTION = ("exact model (the law knows F and B), |d_i| below joint i's switching gain; "
               "per joint, overall the largest")
+#: Why a file with ``model``, ``control``, ``actuator`` or ``sensor`` runs on numpy.
+REALISTIC_NOTE = ("model/control/actuator/sensor: the compiled n-joint engine does not take "
+                  "them yet, the numpy loop (engine/joint_realistic.py) runs them")
 
 
 @dataclass
@@ -97,6 +102,16 @@ def joint_row(experiment, vlaw, joints, traj=None, error=None) -> dict:
     return row
 
 
+def run_setup(experiment) -> tuple[bool, object, dict]:
+    """``(realistic, options, kwargs)``: whether the experiment has the realistic loop's
+    sections (:mod:`ffntsm_cli.config.joint_realism`), the engine options and the keyword
+    arguments of :func:`~ffntsm_cli.engine.joint_realistic.simulate_joints_realistic`."""
+    realistic = is_realistic(experiment)
+    changes, kwargs = run_arguments(experiment, lambda cfg: registry.create(
+        registry.PLANTS, cfg)) if realistic else ({}, {})
+    return realistic, experiment.simulation.options(**changes), kwargs
+
+
 def execute_joint(experiment, progress=None):
     """Build, simulate and measure a validated n-joint experiment, in memory.
 
@@ -108,16 +123,22 @@ def execute_joint(experiment, progress=None):
     """
     built = build_joint(experiment)
     x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
-    options = experiment.simulation.options()
+    realistic, options, kwargs = run_setup(experiment)
     trajs, failures, timings, rows = {}, {}, {}, []
     for vlaw in built.laws:
         start = time.perf_counter()
         if progress:
             progress(vlaw.label, 0.0)
         try:
-            trajs[vlaw.label] = simulate_joints_compiled(built.plant, vlaw, built.references,
-                                                         x0, options, built.disturbance)
-            rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
+            if realistic:
+                tr = simulate_joints_realistic(built.plant, vlaw, built.references, x0,
+                                               options, built.disturbance, **kwargs)
+                tr.info = {"engine": "numpy", "engine_note": REALISTIC_NOTE}
+            else:
+                tr = simulate_joints_compiled(built.plant, vlaw, built.references, x0,
+                                              options, built.disturbance)
+            trajs[vlaw.label] = tr
+            rows.append(joint_row(experiment, vlaw, built.joints, tr))
         except SimulationError as exc:
             failures[vlaw.label] = exc
             rows.append(joint_row(experiment, vlaw, built.joints, error=exc))

@@ -17,9 +17,16 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_serializer, model_validator
 
-from ffntsm_cli.config.checks import _sampling_problems, label_problems
+from ffntsm_cli.config.checks import _control_problems, _sampling_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
+from ffntsm_cli.config.joint_realism import (
+    SECTIONS,
+    JointActuatorConfig,
+    JointSensorConfig,
+    realism_problems,
+)
 from ffntsm_cli.config.models import (
+    ControlConfig,
     EvidenceConfig,
     MetricsConfig,
     OutputConfig,
@@ -33,7 +40,7 @@ from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("model", "cases", "control", "actuator", "sensor", "paper", "uncertainty")
+UNSUPPORTED = ("cases", "paper", "uncertainty")
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -236,6 +243,7 @@ def _prepare(data: dict) -> dict:
     problems = [((key,), f"not supported for plants of n > 1 joints yet ({plant} has "
                          f"{len(joints)}: {_joined(joints)})") for key in UNSUPPORTED
                 if key in data]
+    problems += realism_problems(data, joints, plant, per_joint)  # model, actuator, sensor
     problems += _signal_problems(data, "reference", joints, plant, reference_texts)
     problems += _signal_problems(data, "disturbance", joints, plant,
                                  lambda s: check_joint_disturbance(s, joints))
@@ -303,11 +311,15 @@ def joint_experiment_model():
         name: str = Field(pattern=r"^[A-Za-z0-9_-][A-Za-z0-9_.-]*$", max_length=80)
         description: str = ""
         plant: plant_union
+        model: plant_union | None = None
         reference: list[str]
         disturbance: list[str]
         initial_state: JointInitialState
         controllers: list[dict[str, Any]] = Field(min_length=1, max_length=64)
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+        control: ControlConfig | None = None
+        actuator: JointActuatorConfig | None = None
+        sensor: JointSensorConfig | None = None
         metrics: JointMetricsConfig = Field(default_factory=JointMetricsConfig)
         output: OutputConfig = Field(default_factory=OutputConfig)
         evidence: EvidenceConfig | None = None
@@ -316,7 +328,7 @@ def joint_experiment_model():
         @model_serializer(mode="wrap")
         def _without_absent_sections(self, handler):
             data = handler(self)
-            for name in ("evidence", "sweep"):  # configs without them resolve as before
+            for name in ("evidence", "sweep", *SECTIONS):  # absent: resolve as before
                 if getattr(self, name) is None:
                     data.pop(name, None)
             return data
@@ -339,6 +351,7 @@ def joint_experiment_model():
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))
             problems += _sampling_problems(self)  # metrics.sample_step and window, as n = 1
+            problems += _control_problems(self)  # control, actuator, sensor: as n = 1
             problems += self._state_region()
             if problems:
                 raise FieldErrors(problems)

@@ -60,6 +60,13 @@ def _message(err: dict) -> str:
     return err["msg"].removeprefix("Value error, ")
 
 
+def noise_seed(v):
+    """A noise seed: a whole number with ``0 <= seed < 2^63`` (else ValueError)."""
+    if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**63:
+        raise ValueError(f"seed must be a whole number with 0 <= seed < 2^63 (got {v!r})")
+    return v
+
+
 def estimator_entry(v):
     """``sensor.estimator``: ``{type: NAME, ...}`` validated by the ``Params`` of the plugin
     ``NAME`` of the entry-point group ``ffntsm.estimators``
@@ -152,12 +159,7 @@ class SensorConfig(Strict):
     _maps = field_validator("std", "quantization", "bandwidth", mode="before")(classmethod(
         lambda cls, v: _as_map(v)))
 
-    @field_validator("seed", mode="before")
-    @classmethod
-    def _seed(cls, v):
-        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**63:
-            raise ValueError(f"seed must be a whole number with 0 <= seed < 2^63 (got {v!r})")
-        return v
+    _seed = field_validator("seed", mode="before")(classmethod(lambda cls, v: noise_seed(v)))
 
     @model_serializer(mode="wrap")
     def _without_white_bandwidth(self, handler):

@@ -30,7 +30,11 @@ with the plant's, ``z_{k+1} = z_k + dt/6 (dz_a + 2 dz_b + 2 dz_c + dz_d)``. A si
 an inner stage is a fault at that stage's time and state. The record
 holds ``z_k`` at every sample (``JointTrajectory.state[name]``, shape ``(K, N, n)``).
 
-Not yet (docs/multi_joint.md): the adaptive integrator, a nominal model apart from the plant.
+A nominal model (``model``, a plant of the same type with other parameters) gives the law its
+``F^, B^`` while the plant integrates with its own ``F, B``. The sampled, delayed loop with an
+actuator and sensors is :mod:`ffntsm_cli.engine.joint_realistic`.
+
+Not yet (docs/multi_joint.md): the adaptive integrator.
 """
 
 from __future__ import annotations
@@ -47,7 +51,6 @@ from ffntsm_cli.engine.steps import (
     EULER,
     GAIN_VANISHED,
     OK,
-    RK4,
     RK4_CONTINUOUS,
     fault_reason,
     scheme_code,
@@ -87,7 +90,10 @@ class JointTrajectory:
     """The record of an n-joint run: arrays of shape ``(K, N, n)`` (sample, trajectory, joint),
     ``t`` of shape ``(K,)`` and ``qd`` (the references) of shape ``(K, n)``; ``state``: the
     controller's states by name (``{"v": ...}`` for super-twisting, empty for a stateless
-    law), each ``(K, N, n)``, the value at each sample before the step."""
+    law), each ``(K, N, n)``, the value at each sample before the step. The realistic loop
+    (:mod:`ffntsm_cli.engine.joint_realistic`) also records the applied input ``u_applied``
+    (``u`` stays the command) and, with a sensor, ``measured`` (``{"q": .., "dq": ..}``, what
+    the controller saw), each ``(K, N, n)``; None and empty otherwise."""
 
     label: str
     joints: tuple
@@ -100,6 +106,8 @@ class JointTrajectory:
     s: np.ndarray
     u: np.ndarray
     state: dict = field(default_factory=dict)
+    u_applied: np.ndarray | None = None
+    measured: dict = field(default_factory=dict)
 
 
 def _references(references, n_steps, dt, offset=0.0):
@@ -157,7 +165,7 @@ def checked_call(plant, vlaw: VectorLaw, references, x0, options: SimulationOpti
 
 
 def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationOptions,
-                    disturbance=None) -> JointTrajectory:
+                    disturbance=None, model=None) -> JointTrajectory:
     """Integrate the n-joint closed loop from a batch of initial states.
 
     Parameters
@@ -177,6 +185,10 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
         (``sampled`` or ``continuous``); a record at every step.
     disturbance : callable, optional
         ``d(t, q, q') -> (N, n)`` array, an acceleration on each joint; default none.
+    model : JointPlant, optional
+        The controller's nominal model (``model:``, a plant of the same type): the law gets
+        its ``F^, B^`` (``u`` from ``B^ u = v``, a singular ``B^`` the controller's fault),
+        the plant integrates with its own ``F, B``; default the plant itself.
 
     Returns
     -------
@@ -202,36 +214,19 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     nz = vlaw.nz
     z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
     rec_z = np.full((K, N, n, nz), np.nan)
-    names = (*plant.joints, *(f"d{j}" for j in plant.joints))
-
-    def fail(code, t, a, b, mask, extra=""):
-        i = int(np.argmax(mask))
-        who = f" (trajectory {i} of {N})" if N > 1 else ""
-        reason = extra or fault_reason(code[i], plant.valid_region)
-        raise JointSimulationError(vlaw.label, t, dict(zip(names, (*a[i], *b[i]), strict=True)),
-                                   reason + who)
-
-    def check(t, a, b, u):
-        with np.errstate(all="ignore"):
-            code = _first_code(a, b, u, plant.inside(a, b))
-        if np.any(code != OK):
-            fail(code, t, a, b, code != OK)
+    fail, check = fault_handlers(plant, vlaw.label, N)
 
     def control(t, a, b, rk, drk, ddrk, zs):
         """``(F, B, u, s, dz)`` at ``(t, q, q', z)``; a singular ``B`` is a fault."""
         F, B = plant.drift_gain(a, b)
+        Fl, Bl = (F, B) if model is None else model.drift_gain(a, b)
         dz = None
         if nz:
-            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, F, B, zs)
+            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl, zs)
         else:
-            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, F, B)
-        scale = np.maximum(1.0, np.max(np.abs(B).reshape(N, -1), axis=1))
-        singular = ~(pivot >= B_MIN * scale)
-        if singular.any():
-            i = int(np.argmax(singular))
-            fail(np.full(N, GAIN_VANISHED), t, a, b, singular,
-                 f"input gain B(q) singular (det B = {det[i]:.3g}, smallest pivot "
-                 f"{pivot[i]:.3g} < {B_MIN:g} max(1, max|B_ij|))")
+            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl)
+        singular_check(Bl, pivot, det, lambda mask, why: fail(
+            np.full(N, GAIN_VANISHED), t, a, b, mask, why), model is not None)
         return F, B, u, s, dz
 
     check(0.0, y1, y2, np.zeros_like(y1))
@@ -251,15 +246,8 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
                 break
             h = 0.5 * dt
             th = t + h
-            if scheme == EULER:
-                y1, y2 = y1 + dt * g1, y2 + dt * g2
-            elif scheme == RK4:
-                b1, b2 = _rate(plant, dist, th, y1 + h * g1, y2 + h * g2, u)
-                c1, c2 = _rate(plant, dist, th, y1 + h * b1, y2 + h * b2, u)
-                d1, d2 = _rate(plant, dist, t + dt, y1 + dt * c1, y2 + dt * c2, u)
-                y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
-                          y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
             if scheme != RK4_CONTINUOUS:
+                y1, y2 = held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, u)
                 if nz:
                     z = z + dt * dz  # dz held with u (module docstring)
             else:  # u and dz at every stage, z one more RK4 state (steps.advance_continuous)
@@ -286,6 +274,55 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
                            rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],
                            state)
+
+
+def held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, u):
+    """One step of ``dt`` from ``(y1, y2)`` with the input ``u`` held, ``(g1, g2)`` the rate at
+    ``t``: explicit Euler (``scheme == EULER``) or RK4; the state after it."""
+    if scheme == EULER:
+        return y1 + dt * g1, y2 + dt * g2
+    h = 0.5 * dt
+    th = t + h
+    b1, b2 = _rate(plant, dist, th, y1 + h * g1, y2 + h * g2, u)
+    c1, c2 = _rate(plant, dist, th, y1 + h * b1, y2 + h * b2, u)
+    d1, d2 = _rate(plant, dist, t + dt, y1 + dt * c1, y2 + dt * c2, u)
+    return (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
+            y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
+
+
+def fault_handlers(plant, label: str, N: int):
+    """``(fail, check)`` of an n-joint run of ``N`` trajectories: ``fail(code, t, q, dq, mask,
+    extra="")`` raises the :class:`JointSimulationError` of the first trajectory of ``mask``
+    (its reason ``extra``, else that of its fault ``code``); ``check(t, q, dq, u)`` finds the
+    faults of :func:`_first_code` and fails at the first."""
+    names = (*plant.joints, *(f"d{j}" for j in plant.joints))
+
+    def fail(code, t, a, b, mask, extra=""):
+        i = int(np.argmax(mask))
+        who = f" (trajectory {i} of {N})" if N > 1 else ""
+        reason = extra or fault_reason(code[i], plant.valid_region)
+        raise JointSimulationError(label, t, dict(zip(names, (*a[i], *b[i]), strict=True)),
+                                   reason + who)
+
+    def check(t, a, b, u):
+        with np.errstate(all="ignore"):
+            code = _first_code(a, b, u, plant.inside(a, b))
+        if np.any(code != OK):
+            fail(code, t, a, b, code != OK)
+
+    return fail, check
+
+
+def singular_check(B, pivot, det, fail, nominal=False) -> None:
+    """Call ``fail(mask, reason)`` when the solve of ``B u = v`` met a pivot below ``B_MIN``
+    times ``max(1, max |B_ij|)`` (``nominal``: ``B`` is the controller's model ``B^``)."""
+    scale = np.maximum(1.0, np.max(np.abs(B).reshape(B.shape[0], -1), axis=1))
+    singular = ~(pivot >= B_MIN * scale)
+    if singular.any():
+        i = int(np.argmax(singular))
+        what = "the model's input gain B^(q)" if nominal else "input gain B(q)"
+        fail(singular, f"{what} singular (det B = {det[i]:.3g}, smallest pivot "
+                       f"{pivot[i]:.3g} < {B_MIN:g} max(1, max|B_ij|))")
 
 
 def _first_code(q, dq, u, inside):

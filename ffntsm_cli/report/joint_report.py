@@ -2,7 +2,9 @@
 
 * ``timeseries/<label>.csv``: ``t``, then per joint ``<j>, d<j>, <j>_d, e1_<j>, e2_<j>,
   s_<j>``, then the inputs ``u1 .. un``, then a stateful controller's states per joint
-  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``);
+  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``), and from the realistic
+  loop the applied inputs ``u1_applied .. un_applied`` and with a sensor the measured state
+  ``<j>_measured`` then ``d<j>_measured``;
 * ``table2.csv``: the convergence times (Table 2's columns) of every controller per joint and
   for the whole plant (``joint: all``, the norm ``|e|`` of ``metrics.norm``), with each
   joint's bound and the overall one (the largest) and the assumption they rest on;
@@ -53,6 +55,13 @@ def write_joint_timeseries(path, traj) -> None:
     data += [traj.u[:, 0, j] for j in range(len(traj.joints))]
     for state, values in getattr(traj, "state", {}).items():
         cols += [f"{state}_{name}" for name in traj.joints]
+        data += [values[:, 0, j] for j in range(len(traj.joints))]
+    applied = getattr(traj, "u_applied", None)
+    if applied is not None:  # the realistic loop: the applied inputs, then what was measured
+        cols += [f"{u}_applied" for u in input_names(len(traj.joints))]
+        data += [applied[:, 0, j] for j in range(len(traj.joints))]
+    for key, values in getattr(traj, "measured", {}).items():
+        cols += [f"{'d' if key == 'dq' else ''}{name}_measured" for name in traj.joints]
         data += [values[:, 0, j] for j in range(len(traj.joints))]
     lines = [",".join(cols)] + [",".join(map(repr, r)) for r in np.column_stack(data).tolist()]
     with open(path, "w", newline="", encoding="utf-8") as fh:

@@ -1,0 +1,296 @@
+"""The realistic loop on n joints (issue 13, "the robustness study"): nominal model, control
+period and delay, actuator per input, sensors.
+
+Truths used: the one-joint realistic loop itself (a decoupled two-pendulum plant is two
+one-joint plants, so the same operations in the same order give the same bits); the
+saturation and delay identities (``|u_applied| <= limit``, ``u_applied(t_m) = u(t_{m-k})``);
+the law of large numbers for the injected noise (the mean within 5 standard errors, the
+sample variance within 5 of its standard errors).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ffntsm_cli.engine.joint_realistic import (
+    JointSensor,
+    actuator_columns,
+    simulate_joints_realistic,
+)
+from ffntsm_cli.engine.multi_joint import JointSimulationError, simulate_joints
+from ffntsm_cli.engine.options import SimulationOptions
+from ffntsm_cli.engine.simulate import simulate
+from ffntsm_cli.model.actuator import actuator_vector
+from ffntsm_cli.model.controllers.vector import joint_controllers
+from ffntsm_cli.model.plants.base import PlantParams
+from ffntsm_cli.model.plants.joints import JointPlant
+from ffntsm_cli.model.signals import Disturbance, Reference
+from tests.test_joint_runs import two_pendulums  # noqa: F401 (a fixture)
+from tests.test_multi_joint import (
+    CONTROLLERS,
+    DECOUPLED_DISTS,
+    DECOUPLED_REFS,
+    DECOUPLED_X0,
+    TwoPendulums,
+    TwoPendulumsParams,
+    assert_joint_by_joint,
+    pendulum,
+)
+
+#: The model's pendulums: Table 1's with m and l off by 20 % and 10 % (the plant is
+#: TwoPendulumsParams' defaults).
+MODEL = TwoPendulumsParams(first=(9.8, 1.0, 0.12, 0.55), second=(9.8, 2.0, 0.25, 0.9))
+#: Per-input actuators: input 0 saturated and rate-limited, input 1 lagged with a dead zone.
+ACTUATORS = [{"limit": 5.0, "rate_limit": 300.0}, {"lag": 0.005, "dead_zone": 0.05,
+                                                    "limit": 22.0}]
+
+
+def opts(t_final=1.0, method="rk4", steps=1, delay=0, **kw):
+    return SimulationOptions(dt=1e-3, t_final=t_final, method=method, engine="numpy",
+                             control_steps=steps, control_delay=delay, **kw)
+
+
+def dist_of(dists):
+    def dist(t, q, dq):
+        return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
+                         for i, d in enumerate(dists)], axis=1)
+    return dist
+
+
+def realistic_runs(vlaw, o, model=None, actuators=None):
+    """The decoupled plant on the n-joint realistic loop, and each pendulum alone on the
+    one-joint realistic loop (numpy engine) with its joint's model and actuator."""
+    plant = TwoPendulums(TwoPendulumsParams())
+    refs = [Reference(r) for r in DECOUPLED_REFS]
+    dists = [Disturbance(d) for d in DECOUPLED_DISTS]
+    act = None if actuators is None else actuator_columns(actuators, 2)
+    tr = simulate_joints_realistic(plant, vlaw, refs, DECOUPLED_X0, o, dist_of(dists),
+                                   model=None if model is None else TwoPendulums(model),
+                                   actuator=act)
+    x0 = np.array(DECOUPLED_X0)
+    ones = []
+    for i, name in enumerate(("first", "second")):
+        oi = o if actuators is None else dataclasses.replace(
+            o, actuator=tuple(actuator_vector(**actuators[i])))
+        mi = None if model is None else pendulum(getattr(model, name))
+        ones.append(simulate(pendulum(getattr(plant.params, name)), vlaw.controllers[i],
+                             refs[i], dists[i], x0[:, [i, 2 + i]], oi, model=mi))
+    assert all(one.info["engine"] == "numpy" for one in ones)
+    return tr, ones
+
+
+def law(name):
+    return joint_controllers(CONTROLLERS[name], TwoPendulums.joints)
+
+
+@pytest.mark.parametrize("name", ["proposed", "zuo"])
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_model_mismatch_is_the_one_joint_run_joint_by_joint(name, method):
+    tr, ones = realistic_runs(law(name), opts(method=method), model=MODEL)
+    assert_joint_by_joint(tr, ones, what=name)
+    ideal = simulate_joints(TwoPendulums(TwoPendulumsParams()), law(name),
+                            [Reference(r) for r in DECOUPLED_REFS], DECOUPLED_X0,
+                            opts(method=method), dist_of([Disturbance(d) for d in
+                                                          DECOUPLED_DISTS]))
+    assert not np.array_equal(ideal.u, tr.u)  # the model made a difference
+
+
+def test_model_mismatch_continuous_control_joint_by_joint():
+    o = dataclasses.replace(opts(), control_update="continuous")
+    tr, ones = realistic_runs(law("proposed"), o, model=MODEL)
+    assert_joint_by_joint(tr, ones, what="continuous")
+
+
+@pytest.mark.parametrize("name", ["proposed", "super_twisting"])
+def test_period_delay_actuator_is_the_one_joint_run_joint_by_joint(name):
+    entry = CONTROLLERS.get(name, {"type": "super_twisting", "label": "st", "c": 2.0,
+                                   "k1": 5.0, "k2": [3.0, 4.0]})
+    vlaw = joint_controllers(entry, TwoPendulums.joints)
+    tr, ones = realistic_runs(vlaw, opts(steps=5, delay=2), model=MODEL, actuators=ACTUATORS)
+    assert_joint_by_joint(tr, ones, states=vlaw.state_names, what=name)
+    for i, one in enumerate(ones):
+        assert np.array_equal(tr.u_applied[:, :, i], one.u_applied), i
+    assert np.abs(tr.u).max() > 22.0 and np.abs(tr.u_applied[:, :, 0]).max() == 5.0
+
+
+def test_model_equal_to_the_plant_is_the_run_without_model():
+    plant = TwoPendulums(TwoPendulumsParams())
+    refs = [Reference(r) for r in DECOUPLED_REFS]
+    d = dist_of([Disturbance(x) for x in DECOUPLED_DISTS])
+    for o in (opts(), opts(steps=4, delay=1)):
+        a = simulate_joints_realistic(plant, law("li"), refs, DECOUPLED_X0, o, d)
+        b = simulate_joints_realistic(plant, law("li"), refs, DECOUPLED_X0, o, d,
+                                      model=TwoPendulums(TwoPendulumsParams()))
+        for k in ("q", "dq", "e1", "e2", "s", "u"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
+
+
+def arm_run(o, actuator=None, sensor=None, x0=((0.5, -0.4, 0.0, 0.0),)):
+    from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
+
+    arm = TwoLinkArm(TwoLinkArmParams())
+    vlaw = joint_controllers({"type": "proposed", "label": "p"}, arm.joints)
+    refs = [Reference("0.2*sin(t)"), Reference("0")]
+    return simulate_joints_realistic(arm, vlaw, refs, x0, o, actuator=actuator, sensor=sensor)
+
+
+def test_saturation_holds_on_every_input():
+    limits = [{"limit": 3.0}, {"limit": 1.5}]
+    tr = arm_run(opts(t_final=2.0, steps=5), actuator_columns(limits, 2))
+    for i, lim in enumerate((3.0, 1.5)):
+        assert np.abs(tr.u_applied[:, 0, i]).max() <= lim
+        assert np.abs(tr.u[:, 0, i]).max() > lim  # the command asked for more
+
+
+def test_delay_of_k_samples_applies_the_command_k_periods_earlier():
+    p, k = 5, 3
+    tr = arm_run(opts(t_final=1.0, steps=p, delay=k))
+    ua, u = tr.u_applied[:, 0, :], tr.u[:, 0, :]
+    samples = np.arange(0, ua.shape[0], p)
+    late = samples[samples >= k * p]
+    assert np.array_equal(ua[late], u[late - k * p])
+    assert np.all(ua[samples[samples < k * p]] == 0.0)  # nothing arrived yet
+    for m in samples[:-1]:  # held over each period
+        assert np.all(ua[m:m + p] == ua[m]) and np.all(u[m:m + p] == u[m])
+
+
+STD = np.array([[1e-3, 1e-2], [2e-3, 5e-2]])
+
+
+@pytest.mark.parametrize("kind", ["gaussian", "uniform"])
+def test_sensor_noise_mean_and_std(kind):
+    sensor = JointSensor(STD, np.zeros((2, 2)), kind, seed=7)
+    x0 = np.tile([0.5, -0.4, 0.0, 0.0], (8, 1))
+    tr = arm_run(opts(t_final=1.0, steps=2), sensor=sensor, x0=x0)
+    samples = np.arange(0, tr.t.size, 2)
+    for c, (mine, true) in enumerate(((tr.measured["q"], tr.q), (tr.measured["dq"], tr.dq))):
+        for j in range(2):
+            noise = (mine - true)[samples, :, j].ravel() / STD[j, c]
+            n = noise.size  # 8 x 501 draws, independent (counter-based)
+            assert abs(noise.mean()) < 5 / np.sqrt(n), (c, j)
+            kurt = 3.0 if kind == "gaussian" else 1.8  # of the standard normal / uniform
+            se_var = np.sqrt((kurt - 1) / n)
+            assert abs(noise.var() - 1.0) < 5 * se_var, (c, j)
+
+
+def test_sensor_same_seed_same_run_other_seed_other_run():
+    def run(seed):
+        return arm_run(opts(steps=2), sensor=JointSensor(STD, np.zeros((2, 2)), seed=seed))
+
+    a, b, c = run(3), run(3), run(4)
+    assert np.array_equal(a.u, b.u) and np.array_equal(a.q, b.q)
+    assert not np.array_equal(a.u, c.u)
+
+
+def test_sensor_quantization_steps():
+    q = np.array([[1e-3, 1e-2], [1e-3, 1e-2]])
+    tr = arm_run(opts(steps=2), sensor=JointSensor(np.zeros((2, 2)), q))
+    for c, key in enumerate(("q", "dq")):
+        for j in range(2):
+            y = tr.measured[key][::2, 0, j] / q[j, c]
+            np.testing.assert_allclose(y, np.rint(y), rtol=0, atol=1e-9)  # q rint(x/q) / q
+            true = getattr(tr, key)[::2, 0, j]
+            assert np.abs(tr.measured[key][::2, 0, j] - true).max() <= q[j, c] / 2 * (1 + 1e-9)
+
+
+class ScaledParams(PlantParams):
+    c: float = 1.0
+
+
+class Scaled(JointPlant):
+    """``F = 0``, ``B = diag(1, c)``: singular for ``c = 0``."""
+
+    Params = ScaledParams
+    dof = 2
+    joints = ("q1", "q2")
+    valid_region = "everywhere"
+
+    def kernel_params(self):
+        return [self.params.c]
+
+    @staticmethod
+    def joint_terms(p, t, q1, q2, dq1, dq2):
+        z = 0.0 * q1
+        return z, z, 1.0 + z, z, z, p[0] + z
+
+    @staticmethod
+    def joint_valid(p, q1, q2, dq1, dq2):
+        return np.isfinite(q1) & np.isfinite(q2) & np.isfinite(dq1) & np.isfinite(dq2)
+
+
+@pytest.mark.parametrize("steps", [1, 3])
+def test_singular_model_gain_is_the_controllers_fault(steps):
+    """A model whose ``B^`` is singular (``c = 0``) faults the controller at t = 0, naming
+    the model's gain, while the true plant (``c = 1``) runs without it."""
+    plant, model = Scaled(ScaledParams()), Scaled(ScaledParams(c=0.0))
+    vlaw = joint_controllers({"type": "li", "label": "li"}, plant.joints)
+    refs = [Reference("0"), Reference("0")]
+    x0 = [[-0.5, 0.1, 0.0, 0.0]]
+    simulate_joints_realistic(plant, vlaw, refs, x0, opts(steps=steps))
+    with pytest.raises(JointSimulationError, match=r"'li': the model's input gain B\^\(q\) "
+                                                   r"singular .* at t = 0 s"):
+        simulate_joints_realistic(plant, vlaw, refs, x0, opts(steps=steps), model=model)
+
+
+# ---------------------------------------------------------------------------------------------
+# the experiment file: the sections through the runner, and bad input
+
+
+def test_runner_decoupled_plant_with_model_control_actuator(two_pendulums):  # noqa: F811
+    """The sections through the whole path: each joint's metrics are those of the one-joint
+    file of that pendulum with its model, period, delay and actuator (the same numbers)."""
+    from ffntsm_cli.app.runner import run_experiment
+
+    refs, dists = list(DECOUPLED_REFS), ["0.3*sin(3*t)", "0.2*cos(t)"]
+    ctrls = [{"type": "proposed", "label": "proposed", "alpha1": [1.0, 2.0], "k": [2.0, 1.5]}]
+    x1, x2 = [0.3, -0.2], [0.1, 0.4]
+    common = {"simulation": {"dt": 0.001, "t_final": 2.0}, "metrics": {"threshold": 0.05},
+              "control": {"period": 0.004, "delay": 1}}
+    acts = {"limit": [5.0, 22.0], "lag": [0.0001, 0.005]}
+    res = run_experiment({
+        "name": "two", "plant": {"type": "two_pendulums"}, "reference": refs,
+        "disturbance": dists, "initial_state": {"x1": x1, "x2": x2}, "controllers": ctrls,
+        "model": {"type": "two_pendulums", "first": list(MODEL.first),
+                  "second": list(MODEL.second)},
+        "actuator": acts, **common}, write=False)
+    rows = res.rows
+    params = TwoPendulumsParams()
+    for i, name in enumerate(("first", "second")):
+        g, mc, m, l = getattr(params, name)
+        gm, mcm, mm, lm = getattr(MODEL, name)
+        one = run_experiment({
+            "name": "one", "plant": {"type": "inverted_pendulum", "g": g, "mc": mc, "m": m,
+                                     "l": l},
+            "model": {"type": "inverted_pendulum", "g": gm, "mc": mcm, "m": mm, "l": lm},
+            "actuator": {k: v[i] for k, v in acts.items()},
+            "reference": refs[i], "disturbance": dists[i],
+            "initial_state": {"x1": x1[i], "x2": x2[i]},
+            "controllers": [{k: (v[i] if isinstance(v, list) else v) for k, v in c.items()}
+                            for c in ctrls], **common}, write=False).rows
+        joint = TwoPendulums.joints[i]
+        for mine, theirs in zip(rows, one, strict=True):
+            for key in ("convergence_time", "iae", "steady_rms_e1"):
+                assert mine[f"{key}_{joint}"] == theirs[key], (joint, key)
+            for key in ("tv", "effort_l2_samples", "max_abs_u"):
+                assert mine[f"{key}_u{i + 1}"] == theirs[key], (joint, key)
+            assert np.isfinite(theirs["iae"])
+
+
+@pytest.mark.parametrize("name, field", [
+    ("joints_actuator_list_length", "actuator.limit"),
+    ("joints_actuator_out_of_range", "actuator.rate_limit[1]"),
+    ("joints_model_type", "model.type"),
+    ("joints_sensor_list_length", "sensor.std.x1"),
+    ("joints_control_period", "control.period"),
+])
+def test_bad_input_is_one_line_naming_the_field(name, field):
+    from pathlib import Path
+
+    from tests.conftest import one_config_error
+
+    path = Path(__file__).parent / "bad_configs" / f"{name}.yaml"
+    line = one_config_error(path)
+    assert f" {field}" in line, line
