@@ -144,7 +144,7 @@ def claims(rows: list[dict], names: list[str]) -> list[dict]:
 
 
 def run_ablation(experiment, data: dict, executor="process", workers=None, scheduler=None,
-                 chunk_size=None, progress=None, study=None) -> Ablation:
+                 chunk_size=None, progress=None, study=None, run_condition=None) -> Ablation:
     """Run every condition of ``experiment.ablation`` (module docstring).
 
     Parameters
@@ -160,6 +160,10 @@ def run_ablation(experiment, data: dict, executor="process", workers=None, sched
     study : Study, optional
         The file's own Monte Carlo study, already run: reused for the condition that keeps
         every section when it has the same number of samples.
+    run_condition : callable, optional
+        ``run_condition(experiment, kept, samples) -> Study``: how a condition runs (the
+        n-joint study, :mod:`ffntsm_cli.app.joint_ablation`); default the one-joint study on
+        ``executor``.
 
     Returns
     -------
@@ -183,6 +187,8 @@ def run_ablation(experiment, data: dict, executor="process", workers=None, sched
         if (study is not None and sorted(kept) == sorted(every)
                 and study.samples == default):
             run = study
+        elif run_condition is not None:
+            run = run_condition(exp_c, kept, default)
         elif "uncertainty" in kept:
             planned = plan_study(exp_c, doc, chunk_size)
             planned.grid = None  # the ablation's tables need no envelope of e1

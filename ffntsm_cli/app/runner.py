@@ -217,7 +217,7 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
                           "config once)")
     if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
-        return _run_joint(experiment, config, overrides, out, force, progress, write)
+        return _run_joint(experiment, config, overrides, out, force, progress, write, data)
     run_dir = run_dir_for(experiment, out) if write else None
     if write:
         check_run_dir(run_dir, force)
@@ -233,22 +233,27 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_outputs(tmp, experiment, built, trajs, rows)
-            if study is not None:
-                from ffntsm_cli.app.robustness import write_study
-
-                write_study(tmp, study, experiment)
-            if ablation is not None:
-                from ffntsm_cli.report.ablation_doc import write_ablation
-
-                write_ablation(tmp, experiment, ablation.names, ablation.sections,
-                               ablation.samples, ablation.rows, ablation.claims,
-                               study.summary if study is not None else None)
+            write_studies(tmp, experiment, study, ablation)
             timings["total"] = round(time.perf_counter() - start, 3)
             write_manifest(tmp / "manifest.json", config=config_name,
                            overrides=list(overrides), timings=timings,
                            status={r["label"]: r["status"] for r in rows},
                            extra=extra, experiment=experiment)
     return RunResult(experiment, run_dir, rows, trajs, failures, built, study, ablation)
+
+
+def write_studies(tmp, experiment, study, ablation) -> None:
+    """The files of the Monte Carlo study and of the ablation (each when there is one)."""
+    if study is not None:
+        from ffntsm_cli.app.robustness import write_study
+
+        write_study(tmp, study, experiment)
+    if ablation is not None:
+        from ffntsm_cli.report.ablation_doc import write_ablation
+
+        write_ablation(tmp, experiment, ablation.names, ablation.sections, ablation.samples,
+                       ablation.rows, ablation.claims,
+                       study.summary if study is not None else None)
 
 
 def _studies(experiment, data, ex, chunk_size, progress, extra):
@@ -288,7 +293,8 @@ def shared_executor(executor, workers, scheduler):
     ex.close()
 
 
-def _run_joint(experiment, config, overrides, out, force, progress, write) -> RunResult:
+def _run_joint(experiment, config, overrides, out, force, progress, write,
+               data=None) -> RunResult:
     """:func:`run_experiment` of an n-joint experiment (:mod:`ffntsm_cli.app.joint_runner`)."""
     from ffntsm_cli.app.joint_runner import execute_joint, joint_engines, write_joint_outputs
 
@@ -304,9 +310,24 @@ def _run_joint(experiment, config, overrides, out, force, progress, write) -> Ru
         begun = time.perf_counter()
         evidence = collect(experiment, built, progress)
         timings["evidence"] = round(time.perf_counter() - begun, 3)
+    study, extra = None, {"engines": joint_engines(trajs, failures)}
+    if experiment.uncertainty is not None:  # app/joint_robustness.py: the Monte Carlo study
+        from ffntsm_cli.app.joint_robustness import run_joint_study
+        from ffntsm_cli.app.joint_runner import run_setup
+
+        _, options, kwargs = run_setup(experiment)
+        study = run_joint_study(experiment, built, options, kwargs, progress)
+        extra["robustness"] = study.info
+    ablation = None
+    if experiment.ablation is not None:  # app/joint_ablation.py: the conditions
+        from ffntsm_cli.app.joint_ablation import run_joint_ablation
+
+        ablation = run_joint_ablation(experiment, data, study)
+        extra["ablation"] = ablation.info
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_joint_outputs(tmp, experiment, built, trajs, rows)
+            write_studies(tmp, experiment, study, ablation)
             if evidence is not None:
                 from ffntsm_cli.report.joint_evidence import write_joint_evidence
 
@@ -316,9 +337,8 @@ def _run_joint(experiment, config, overrides, out, force, progress, write) -> Ru
             write_manifest(tmp / "manifest.json", config=str(config),
                            overrides=list(overrides), timings=timings,
                            status={r["label"]: r["status"] for r in rows},
-                           extra={"engines": joint_engines(trajs, failures)},
-                           experiment=experiment)
-    return RunResult(experiment, run_dir, rows, trajs, failures, None, None)
+                           extra=extra, experiment=experiment)
+    return RunResult(experiment, run_dir, rows, trajs, failures, None, study, ablation)
 
 
 def execute(experiment, progress=None):

@@ -5,8 +5,11 @@ A document whose ``plant.type`` names a plant plugin with ``dof > 1``
 one-joint :func:`~ffntsm_cli.config.models.experiment_model`, whose plant union leaves such
 plants out (a one-joint file cannot name one). Every per-joint field is a list in joint order
 or a map by joint name, and resolves to the list; gains take a number (every joint) or one per
-joint (:func:`resolve_controller`). The sections that the n-joint runner does not take yet
-(:data:`UNSUPPORTED`) are refused with a line saying so.
+joint (:func:`resolve_controller`). The realistic loop's sections (``model``, ``control``,
+``actuator``, ``sensor``) are checked by :mod:`ffntsm_cli.config.joint_realism`, the study's
+``uncertainty`` paths by :mod:`ffntsm_cli.config.joint_uncertainty`, ``ablation`` as for one
+joint. The sections that the n-joint runner does not take yet (:data:`UNSUPPORTED`) are
+refused with a line saying so.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_serializer, model_validator
 
+from ffntsm_cli.config.ablation import AblationConfig, ablation_problems
 from ffntsm_cli.config.checks import _control_problems, _sampling_problems, label_problems
 from ffntsm_cli.config.field_errors import FieldErrors
 from ffntsm_cli.config.joint_realism import (
@@ -25,6 +29,7 @@ from ffntsm_cli.config.joint_realism import (
     JointSensorConfig,
     realism_problems,
 )
+from ffntsm_cli.config.joint_uncertainty import joint_uncertainty_problems
 from ffntsm_cli.config.models import (
     ControlConfig,
     EvidenceConfig,
@@ -33,6 +38,7 @@ from ffntsm_cli.config.models import (
     SimulationConfig,
     SweepConfig,
 )
+from ffntsm_cli.config.uncertainty import UncertaintyConfig
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.errors import ExpressionError
 from ffntsm_cli.model.joint_signals import check_joint_disturbance
@@ -40,7 +46,7 @@ from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("cases", "paper", "uncertainty")
+UNSUPPORTED = ("cases", "paper")
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -324,11 +330,13 @@ def joint_experiment_model():
         output: OutputConfig = Field(default_factory=OutputConfig)
         evidence: EvidenceConfig | None = None
         sweep: SweepConfig | None = None
+        uncertainty: UncertaintyConfig | None = None
+        ablation: AblationConfig | None = None
 
         @model_serializer(mode="wrap")
         def _without_absent_sections(self, handler):
             data = handler(self)
-            for name in ("evidence", "sweep", *SECTIONS):  # absent: resolve as before
+            for name in ("evidence", "sweep", "uncertainty", "ablation", *SECTIONS):  # absent
                 if getattr(self, name) is None:
                     data.pop(name, None)
             return data
@@ -353,6 +361,8 @@ def joint_experiment_model():
             problems += _sampling_problems(self)  # metrics.sample_step and window, as n = 1
             problems += _control_problems(self)  # control, actuator, sensor: as n = 1
             problems += self._state_region()
+            problems += joint_uncertainty_problems(self)
+            problems += ablation_problems({n: getattr(self, n) for n in type(self).model_fields})
             if problems:
                 raise FieldErrors(problems)
             return self

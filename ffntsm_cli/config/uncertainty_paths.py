@@ -49,6 +49,17 @@ def _valid_range(field):
     return ValidRange()
 
 
+def plant_paths(plant) -> dict[str, tuple]:
+    """``plant.<field>`` -> ``(ValidRange, value)`` for every number of a plant's parameters
+    (its range the plugin's field constraint)."""
+    out = {}
+    for name, field in type(plant).model_fields.items():
+        value = getattr(plant, name)
+        if isinstance(value, float | int) and not isinstance(value, bool):
+            out[f"plant.{name}"] = (_valid_range(field), float(value))
+    return out
+
+
 def study_paths(experiment) -> dict[str, tuple]:
     """The paths a study may vary: path -> ``(ValidRange, the file's value)``.
 
@@ -63,12 +74,7 @@ def study_paths(experiment) -> dict[str, tuple]:
     """
     from ffntsm_cli.config.uncertainty import ValidRange
 
-    out = {}
-    plant = experiment.plant
-    for name, field in type(plant).model_fields.items():
-        value = getattr(plant, name)
-        if isinstance(value, float | int) and not isinstance(value, bool):
-            out[f"plant.{name}"] = (_valid_range(field), float(value))
+    out = plant_paths(experiment.plant)
     for key in INITIAL:
         out[key] = (ValidRange(), float(getattr(experiment.initial_state, key.split(".")[1])))
     for name, value in (getattr(experiment, "parameters", None) or {}).items():

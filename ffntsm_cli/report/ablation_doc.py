@@ -27,6 +27,11 @@ def _num(x, unit: str = "", digits: int = 4) -> str:
     return f"{x:.{digits}g}{unit}"
 
 
+def _g(v) -> str:
+    """A number as ``{:g}``; one per joint or input as ``[a, b]``."""
+    return f"[{', '.join(f'{x:g}' for x in v)}]" if isinstance(v, list) else f"{v:g}"
+
+
 def describe_sections(experiment) -> dict[str, str]:
     """One line per non-ideal section of the file: what it changes."""
     out = {}
@@ -37,7 +42,12 @@ def describe_sections(experiment) -> dict[str, str]:
         out["uncertainty"] = (f"the true plant is drawn ({vary}, seed "
                               f"{experiment.uncertainty.seed}); the controllers keep the "
                               "nominal model")
-    if experiment.sensor is not None:
+    if experiment.sensor is not None and not hasattr(experiment.sensor, "vector"):  # n joints
+        sen = experiment.sensor
+        out["sensor"] = (f"{sen.noise} noise, std {_g(sen.std.x1)} on the positions and "
+                         f"{_g(sen.std.x2)} on the rates, quantization "
+                         f"{_g(sen.quantization.x1)} / {_g(sen.quantization.x2)}")
+    elif experiment.sensor is not None:
         v = experiment.sensor.vector()
         est = " (x2 estimated by Levant's differentiator)" if v[5] else ""
         out["sensor"] = (f"{('no', 'gaussian', 'uniform')[int(v[0])]} noise, std "
@@ -50,7 +60,7 @@ def describe_sections(experiment) -> dict[str, str]:
                           f"{c.delay} sample(s)")
     if experiment.actuator is not None:
         parts = {k: v for k, v in experiment.actuator.model_dump().items() if v is not None}
-        out["actuator"] = "actuator " + ", ".join(f"{k} {v:g}" for k, v in parts.items())
+        out["actuator"] = "actuator " + ", ".join(f"{k} {_g(v)}" for k, v in parts.items())
     return out
 
 
@@ -78,8 +88,12 @@ def write_ablation(tmp: Path, experiment, names, sections, samples, rows, claims
 def markdown(experiment, names, sections, samples, rows, claims, summary) -> str:
     """The text of ROBUSTNESS.md."""
     what = describe_sections(experiment)
+    u_unit = " N" if not hasattr(experiment, "joints") else ""
     effort = experiment.metrics.effort
     band = experiment.metrics.threshold
+    into = f"|e1| <= {band:g} rad"
+    if hasattr(experiment, "joints"):  # n joints: the whole plant's |e|
+        into = f"|e| ({experiment.metrics.norm}) <= {_g(band)}"
     lines = [f"# Robustness: {experiment.name}", "",
              experiment.description.strip(), "",
              f"Written by `ffntsm run` from the experiment `{experiment.name}` "
@@ -94,7 +108,7 @@ def markdown(experiment, names, sections, samples, rows, claims, summary) -> str
     lines += [f"| {n} | {'+'.join(sections[n]) or 'none'} | {samples[n]} |" for n in names]
     lines += ["", "## Ablation", "",
               f"Medians over all samples of a condition. The convergence time is the "
-              f"{experiment.metrics.mode.replace('_', ' ')} into |e1| <= {band:g} rad; a run "
+              f"{experiment.metrics.mode.replace('_', ' ')} into {into}; a run "
               "that fails, or never enters the band, counts as infinitely slow (a median of "
               "`never` means at least half the samples did not converge), and a failed run as "
               f"infinite TV and effort. *held*: the share of samples that entered the band and "
@@ -105,7 +119,7 @@ def markdown(experiment, names, sections, samples, rows, claims, summary) -> str
         lines.append(f"| {r['condition']} | {r['label']} | {r['failed']}/{r['samples']} | "
                      f"{_num(r['share_held'], digits=3)} | "
                      f"{_num(r['median_convergence_time'], ' s')} | {_num(r['median_tv'])} | "
-                     f"{_num(r['median_effort'])} | {_num(r['median_max_abs_u'], ' N')} |")
+                     f"{_num(r['median_effort'])} | {_num(r['median_max_abs_u'], u_unit)} |")
     if claims:
         lines += ["", "## The paper's comparative claims, condition by condition", "",
                   "A claim holds when the proposed controller's median is finite and strictly "
