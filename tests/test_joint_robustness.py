@@ -294,3 +294,34 @@ def test_bad_input_is_one_line_naming_the_field(name, field):
     path = Path(__file__).parent / "bad_configs" / f"{name}.yaml"
     line = one_config_error(path)
     assert f" {field}" in line, line
+
+
+def test_estimator_per_joint_is_the_estimator_run_on_the_measured_positions():
+    """With ``measured: [x1]`` each joint's rate is Levant's differentiator on that joint's
+    measured position: the recorded estimate equals the estimator run here on the recorded
+    measurements (the same operations), and after its transient it tracks the true rate."""
+    from ffntsm_cli.model.differentiator import LevantParams
+    from ffntsm_cli.model.estimators.levant import (
+        levant_estimator_start,
+        levant_estimator_update,
+    )
+
+    p = LevantParams(L=50.0).vector()
+    est = (levant_estimator_start, levant_estimator_update, 1, p)
+    std = np.array([[1e-4, 0.0], [1e-4, 0.0]])
+    period = 2
+    tr = arm_run(opts(t_final=2.0, steps=period), sensor=JointSensor(std, np.zeros((2, 2)),
+                                                                     seed=1, estimator=est))
+    samples = np.arange(0, tr.t.size, period)
+    h = period * 1e-3
+    for j in range(2):
+        y = tr.measured["q"][samples, 0, j]
+        d = levant_estimator_start(y[0], p)
+        mine = [d[1]]
+        for m in range(1, y.size):
+            d = levant_estimator_update(d, y[m], h, p)
+            mine.append(d[1])
+        assert np.array_equal(np.array(mine), tr.measured["dq"][samples, 0, j]), j
+    # the loop on estimated rates still tracks: |e1_j| below 0.02 rad after 1 s (0.008 here;
+    # the estimate itself chatters by up to about L h = 0.1 rad/s, Levant's sampled accuracy)
+    assert np.abs(tr.e1[1000:, 0, :]).max() < 0.02

@@ -11,7 +11,8 @@ loop").
   entry checked by :class:`~ffntsm_cli.model.actuator.ActuatorParams`;
 * ``sensor``: ``noise`` (``gaussian`` or ``uniform``), ``std`` and ``quantization`` as
   ``{x1: .., x2: ..}`` (positions and rates), each a number (every joint) or one per joint,
-  and the noise ``seed``; the noise channel of joint ``j`` is ``2j`` for ``q_j`` and
+  the noise ``seed``, and ``measured``/``estimator`` as for one joint (one estimator for
+  every joint's rate); the noise channel of joint ``j`` is ``2j`` for ``q_j`` and
   ``2j + 1`` for ``q'_j`` (:func:`ffntsm_cli.engine.joint_realistic.channel`).
 
 :func:`realism_problems` checks a raw document's sections and writes their canonical form
@@ -21,13 +22,14 @@ validated experiment into the engine's arguments.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ffntsm_cli.config.field_errors import FieldErrors
-from ffntsm_cli.config.sensor import noise_seed
+from ffntsm_cli.config.sensor import estimator_entry, measured_check, noise_seed
+from ffntsm_cli.model import registry
 from ffntsm_cli.model.actuator import ActuatorParams
 from ffntsm_cli.model.params import Number, Strict
 
@@ -35,7 +37,7 @@ from ffntsm_cli.model.params import Number, Strict
 SECTIONS = ("model", "control", "actuator", "sensor")
 ACTUATOR_FIELDS = ("limit", "rate_limit", "lag", "dead_zone")
 #: Sensor fields of one joint that the n-joint loop does not take yet.
-SENSOR_NOT_YET = ("measured", "estimator", "bandwidth")
+SENSOR_NOT_YET = ("bandwidth",)
 
 
 def _message(err: dict) -> str:
@@ -116,9 +118,8 @@ def realism_problems(data: dict, joints, plant: str, per_joint) -> list:
     sensor = data.get("sensor")
     if isinstance(sensor, dict):
         sensor = dict(sensor)
-        problems += [(("sensor", k), "not supported for plants of n > 1 joints yet (every "
-                                     "state is measured, white noise)") for k in SENSOR_NOT_YET
-                     if k in sensor]
+        problems += [(("sensor", k), "not supported for plants of n > 1 joints yet (white "
+                                     "noise only)") for k in SENSOR_NOT_YET if k in sensor]
         for field in ("std", "quantization"):
             value = sensor.get(field)
             if value is None:
@@ -172,13 +173,39 @@ class JointPerState(Strict):
 
 
 class JointSensorConfig(Strict):
-    """``sensor:`` of an n-joint file (module docstring): every state measured, white
-    noise."""
+    """``sensor:`` of an n-joint file (module docstring): white noise; ``measured`` and
+    ``estimator`` as for one joint (without ``x2`` in ``measured``, the estimator, one for
+    every joint, gives each joint's rate from its measured position)."""
 
     noise: Literal["gaussian", "uniform"] = "gaussian"
     std: JointPerState = Field(default_factory=JointPerState)
     quantization: JointPerState = Field(default_factory=JointPerState)
     seed: int = 0
+    measured: list[Literal["x1", "x2"]] = Field(default_factory=lambda: ["x1", "x2"],
+                                                min_length=1, max_length=2)
+    estimator: Any = None
+
+    _estimator_entry = field_validator("estimator", mode="before")(classmethod(
+        lambda cls, v: estimator_entry(v)))
+
+    @model_validator(mode="after")
+    def _measured(self):
+        measured_check(self.measured, self.estimator)
+        given = [(f, getattr(self, f).x2) for f in ("std", "quantization")
+                 if "x2" not in self.measured and np.any(np.asarray(getattr(self, f).x2) != 0)]
+        if given:
+            raise FieldErrors([((f, "x2"), "must be 0: x2 is estimated (sensor.measured: "
+                                           "[x1]), not measured") for f, _ in given])
+        return self
+
+    def estimator_tuple(self):
+        """``(start, update, x2_index, p)`` of :class:`~ffntsm_cli.engine.joint_realistic.
+        JointSensor`, or None."""
+        if self.estimator is None:
+            return None
+        plugin = registry.create(registry.ESTIMATORS, self.estimator)
+        start, update = type(plugin).functions()
+        return start, update, int(type(plugin).x2_index), np.array(plugin.values(), float)
 
     _seed = field_validator("seed", mode="before")(classmethod(lambda cls, v: noise_seed(v)))
 
@@ -202,7 +229,8 @@ def run_arguments(experiment, plant_factory) -> tuple[dict, dict]:
               "actuator": None if a is None or a.is_ideal() else actuator_columns(
                   a.per_input(n), n),
               "sensor": None if sen is None else JointSensor(
-                  sen.std.table(n), sen.quantization.table(n), sen.noise, sen.seed)}
+                  sen.std.table(n), sen.quantization.table(n), sen.noise, sen.seed,
+                  sen.estimator_tuple())}
     return changes, kwargs
 
 

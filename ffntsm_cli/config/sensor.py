@@ -60,6 +60,20 @@ def _message(err: dict) -> str:
     return err["msg"].removeprefix("Value error, ")
 
 
+def measured_check(measured, estimator) -> None:
+    """``sensor.measured`` against ``sensor.estimator`` (ValueError): ``x1`` measured, and
+    ``x2`` either measured or estimated, not both."""
+    if "x1" not in measured:
+        raise ValueError("measured: the controller needs x1: measure it "
+                         "(sensor.measured: [x1] or [x1, x2])")
+    if "x2" not in measured and estimator is None:
+        raise ValueError("measured: the controller needs x2: add sensor.estimator: "
+                         "levant or measure x2")
+    if "x2" in measured and estimator is not None:
+        raise ValueError("estimator: estimates x2, which sensor.measured lists: drop x2 "
+                         "from measured or the estimator")
+
+
 def noise_seed(v):
     """A noise seed: a whole number with ``0 <= seed < 2^63`` (else ValueError)."""
     if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**63:
@@ -135,12 +149,7 @@ class SensorConfig(Strict):
 
     @model_validator(mode="after")
     def _estimator(self):
-        if "x1" not in self.measured:
-            raise ValueError("measured: the controller needs x1: measure it "
-                             "(sensor.measured: [x1] or [x1, x2])")
-        if "x2" not in self.measured and self.estimator is None:
-            raise ValueError("measured: the controller needs x2: add sensor.estimator: "
-                             "levant or measure x2")
+        measured_check(self.measured, self.estimator)
         if "x2" not in self.measured:
             given = [(f, getattr(self, f).x2) for f in ("std", "quantization")
                      if getattr(self, f).x2 != 0]
@@ -148,9 +157,6 @@ class SensorConfig(Strict):
                 raise FieldErrors([((f, "x2"), f"must be 0: x2 is estimated (sensor.measured: "
                                                f"{list(self.measured)}), not measured (got "
                                                f"{v:g})") for f, v in given])
-        if "x2" in self.measured and self.estimator is not None:
-            raise ValueError("estimator: estimates x2, which sensor.measured lists: drop x2 "
-                             "from measured or the estimator")
         return self
 
     _estimator_entry = field_validator("estimator", mode="before")(classmethod(

@@ -20,7 +20,8 @@ The n-joint counterpart of the one-joint realistic loop (:mod:`ffntsm_cli.engine
   counter-based draw ``(seed, trajectory, m, channel)`` of :mod:`ffntsm_cli.model.noise` with
   channel ``2j`` for ``q_j`` and ``2j + 1`` for ``q'_j`` (for one joint the channels 0 and 1
   of the one-joint loop). The law's ``F^, B^`` are evaluated at the measured state, the
-  plant's at the true one.
+  plant's at the true one. Without measured rates, an estimator (Levant's differentiator by
+  default) gives each joint's rate from its measured position (:func:`estimate_joints`).
 
 ``u`` stays the command (the metrics are computed on it, as for one joint); the applied input
 is ``JointTrajectory.u_applied`` and the measured state ``JointTrajectory.measured``. The
@@ -57,7 +58,7 @@ from ffntsm_cli.model.controllers.vector import VectorLaw, vector_control
 from ffntsm_cli.model.errors import FfntsmError
 from ffntsm_cli.model.noise import quantize
 
-__all__ = ["JointSensor", "actuator_columns", "channel", "measure_joints",
+__all__ = ["JointSensor", "actuator_columns", "channel", "estimate_joints", "measure_joints",
            "simulate_joints_realistic"]
 
 
@@ -65,12 +66,16 @@ __all__ = ["JointSensor", "actuator_columns", "channel", "measure_joints",
 class JointSensor:
     """The sensor of an n-joint loop: ``kind`` (``"gaussian"`` or ``"uniform"``, unit
     variance either way), ``std`` and ``quantization`` of shape ``(n, 2)`` (row ``j``:
-    ``q_j`` then ``q'_j``; 0: exact) and the noise ``seed`` (``>= 0``)."""
+    ``q_j`` then ``q'_j``; 0: exact) and the noise ``seed`` (``>= 0``). ``estimator``:
+    ``(start, update, x2_index, p)`` of an estimator plugin
+    (:mod:`ffntsm_cli.model.estimators.base`) that gives every joint's rate from its
+    measured position (:func:`estimate_joints`), or None: the rates are measured."""
 
     std: np.ndarray
     quantization: np.ndarray
     kind: str = "gaussian"
     seed: int = 0
+    estimator: tuple | None = None
 
 
 def channel(j: int, rate: bool) -> int:
@@ -105,6 +110,26 @@ def measure_joints(sensor: JointSensor, tid, m, q, dq):
             y[:, j] = quantize(x[:, j] + sensor.std[j, c] * w, sensor.quantization[j, c])
         out.append(y)
     return out[0], out[1]
+
+
+def estimate_joints(estimator, m, qm, d, h):
+    """Sample ``m`` of the estimator on each joint's measured position ``qm[:, j]``: ``m = 0``
+    starts joint ``j``'s state ``d[j] = start(qm_j, p)``, later samples take one step
+    ``d[j] = update(d[j], qm_j, h, p)`` (the one-joint :func:`ffntsm_cli.engine.realistic.
+    estimate`, per joint, the same parameters on every joint).
+
+    Returns
+    -------
+    (d, dqm) : tuple
+        The estimators' states (one per joint) and the estimated rates ``(N, n)``.
+    """
+    start, update, x2, p = estimator
+    d = list(d) if d is not None else [None] * qm.shape[1]
+    dqm = np.empty_like(qm)
+    for j in range(qm.shape[1]):
+        d[j] = start(qm[:, j], p) if m == 0 else update(d[j], qm[:, j], h, p)
+        dqm[:, j] = d[j][x2]
+    return d, dqm
 
 
 def actuator_columns(per_input, n: int) -> np.ndarray:
@@ -199,7 +224,7 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     ym1, ym2 = y1, y2
     astate = actuator_start(zeros)
     line = delay_line(delay, N * n).reshape(delay + 1, N, n)
-    m, next_ctl = 0, 0
+    m, next_ctl, est = 0, 0, None
     check(0.0, y1, y2, zeros)
     with np.errstate(all="ignore"):
         for k in range(steps + 1):
@@ -209,6 +234,8 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
             else:
                 ym1, ym2 = (y1, y2) if sensor is None else measure_joints(sensor, tid, m, y1,
                                                                           y2)
+                if sensor is not None and sensor.estimator is not None:
+                    est, ym2 = estimate_joints(sensor.estimator, m, ym1, est, h)
                 F, B = plant.drift_gain(y1, y2)
                 Fl, Bl = (F, B) if model is None and sensor is None else \
                     nominal.drift_gain(ym1, ym2)

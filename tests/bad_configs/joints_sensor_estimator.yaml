@@ -6,5 +6,5 @@ controllers:
   - type: proposed
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-sensor: {std: {x1: 1.0e-3}, estimator: {type: levant}}
-# expect: error: tests/bad_configs/joints_sensor_estimator.yaml:9:40 sensor.estimator: not supported for plants of n > 1 joints yet (every state is measured, white noise)
+sensor: {std: {x1: 1.0e-3}, measured: [x1]}
+# expect: error: tests/bad_configs/joints_sensor_estimator.yaml:9:9 sensor: measured: the controller needs x2: add sensor.estimator: levant or measure x2
