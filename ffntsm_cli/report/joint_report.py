@@ -2,7 +2,9 @@
 
 * ``timeseries/<label>.csv``: ``t``, then per joint ``<j>, d<j>, <j>_d, e1_<j>, e2_<j>,
   s_<j>``, then the inputs ``u1 .. un``, then a stateful controller's states per joint
-  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``);
+  (``v_<j>`` for super-twisting's ``v``, ``JointTrajectory.state``), and from the realistic
+  loop the applied inputs ``u1_applied .. un_applied`` and with a sensor the measured state
+  ``<j>_measured`` then ``d<j>_measured``;
 * ``table2.csv``: the convergence times (Table 2's columns) of every controller per joint and
   for the whole plant (``joint: all``, the norm ``|e|`` of ``metrics.norm``), with each
   joint's bound and the overall one (the largest) and the assumption they rest on;
@@ -55,6 +57,13 @@ def timeseries_columns(traj, i: int = 0) -> dict[str, np.ndarray]:
         cols[name] = traj.u[:, i, j]
     for state, values in getattr(traj, "state", {}).items():
         cols.update({f"{state}_{name}": values[:, i, j] for j, name in enumerate(traj.joints)})
+    applied = getattr(traj, "u_applied", None)
+    if applied is not None:  # the realistic loop: the applied inputs, then what was measured
+        cols.update({f"{u}_applied": applied[:, i, j]
+                     for j, u in enumerate(input_names(len(traj.joints)))})
+    for key, values in getattr(traj, "measured", {}).items():
+        cols.update({f"{'d' if key == 'dq' else ''}{name}_measured": values[:, i, j]
+                     for j, name in enumerate(traj.joints)})
     return cols
 
 
