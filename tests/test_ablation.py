@@ -154,3 +154,22 @@ def test_a_condition_naming_an_absent_section_is_refused():
         del bare[key]
     with pytest.raises(ConfigError, match="no non-ideal section"):
         load_experiment(bare)
+
+
+@pytest.mark.parametrize("sensor, says", [
+    ({"noise": "gaussian", "std": [0.001, 0.01]},
+     "gaussian noise, std 0.001 rad on x1 and 0.01 rad/s on x2, quantization 0 / 0"),
+    ({"std": [0.001, 0.0], "measured": ["x1"], "estimator": {"type": "levant", "L": 20}},
+     "(x2 estimated from the measured x1 by the levant estimator)"),
+    ({"std": [0.001, 0.01], "bandwidth": [20, 20]}, "quantization 0 / 0"),
+])
+def test_the_page_describes_the_sensor_the_file_has(sensor, says):
+    """ROBUSTNESS.md's line on the sensor: the estimated x2 from ``sensor.measured`` (it
+    once read the noise's time constant as that flag)."""
+    from ffntsm_cli.report.ablation_doc import describe_sections
+
+    exp, _ = load_experiment(ROOT / "configs" / "sip_robustness.yaml")
+    exp = exp.model_copy(update={"sensor": type(exp.sensor).model_validate(sensor)})
+    line = describe_sections(exp)["sensor"]
+    assert says in line
+    assert ("estimated" in line) == ("measured" in sensor)

@@ -265,3 +265,35 @@ def test_a_bandwidth_at_or_above_the_control_nyquist_frequency_is_refused():
         load_experiment(doc)
     line = "\n".join(err.value.lines)
     assert "sensor.bandwidth.x1" in line and "Nyquist frequency" in line and "250 Hz" in line
+
+
+@pytest.mark.parametrize("engine", ["numpy", "kernel"])
+def test_the_plant_integrates_the_truth_whatever_the_sensor_reads(engine):
+    """The pendulum's f, b depend on the state: the recorded true states are those of RK4 on
+    the true plant with the recorded applied input held over each step (written out here),
+    however noisy the measurements the law saw (large noise, so that f at the measured state
+    would differ by far more than rounding)."""
+    from tests.test_kernels import PEND
+
+    o = SimulationOptions(dt=1e-3, t_final=0.5, engine=engine,
+                          sensor=tuple(sensor_vector("gaussian", (0.05, 0.5), (0.0, 0.0))),
+                          sensor_seed=3)
+    tr = simulate(PEND, PROPOSED, ZERO_REF, ZERO_D, np.array([[0.4, -0.3]]), o)
+    x1, x2, ua = tr.x1[:, 0], tr.x2[:, 0], tr.u_applied[:, 0]
+    assert np.max(np.abs(tr.x2_measured[:, 0] - x2)) > 0.5  # the law saw far from the truth
+
+    def rate(a, b, u):
+        f, g = PEND.fb(a, b)
+        return b, f + g * u
+
+    worst = 0.0
+    for k in range(len(x1) - 1):
+        a, b, u = x1[k], x2[k], ua[k]
+        k1 = rate(a, b, u)
+        k2 = rate(a + 0.5e-3 * k1[0], b + 0.5e-3 * k1[1], u)
+        k3 = rate(a + 0.5e-3 * k2[0], b + 0.5e-3 * k2[1], u)
+        k4 = rate(a + 1e-3 * k3[0], b + 1e-3 * k3[1], u)
+        n1 = a + 1e-3 / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        n2 = b + 1e-3 / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        worst = max(worst, abs(n1 - x1[k + 1]), abs(n2 - x2[k + 1]))
+    assert worst < 1e-12

@@ -61,7 +61,8 @@ evaluates only the plant's terms (no law, no check of ``b``). The applied input 
 at ``rec[i, 6 + len(z) + len(zd)]``. With a sensor (``sen[0] != 0``) the law sees, at each
 sample, the measured state ``(ym1, ym2)`` of :func:`ffntsm_cli.engine.realistic.measure` in
 place of the true one (the plant, the checks and the recorded ``x1, x2, e1, e2`` stay on the
-truth), its ``x2`` the estimator's when only ``x1`` is measured (``est_start``,
+truth: the plant's terms for its derivative are evaluated again at the true state, as the law's
+were at the measured one), its ``x2`` the estimator's when only ``x1`` is measured (``est_start``,
 ``est_update``: the plugin's functions, :func:`ffntsm_cli.engine.realistic.estimate`); it is
 recorded at ``rec[i, 7 + len(z) + len(zd)]`` and ``rec[i, 8 + len(z) + len(zd)]``. Off, this
 branch is pruned and the loop is the ideal one.
@@ -167,6 +168,8 @@ def run(law, terms, mterms, valid, dist, point_at, check, tick, first_order, sta
                 res = point_at(law, terms, mterms, p, q, qm, z, first_order, stateful, mismatch,
                                t, ym1, ym2, r[k], dr[k], ddr[k], fault, zd, discrete, h)
                 u, s, f, b, v, dz = res[:6]
+                if realistic and sen[0] != 0.0:  # the law saw the measurement, the plant
+                    f, b = terms(q, t, y1, y2)  # integrates the truth: its terms there
                 if discrete:
                     zn = res[6]
                 ua = u

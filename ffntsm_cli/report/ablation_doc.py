@@ -48,8 +48,9 @@ def describe_sections(experiment) -> dict[str, str]:
                          f"{_g(sen.std.x2)} on the rates, quantization "
                          f"{_g(sen.quantization.x1)} / {_g(sen.quantization.x2)}")
     elif experiment.sensor is not None:
-        v = experiment.sensor.vector()
-        est = " (x2 estimated by Levant's differentiator)" if v[5] else ""
+        v, sen = experiment.sensor.vector(), experiment.sensor
+        est = (f" (x2 estimated from the measured x1 by the {sen.estimator.type} estimator)"
+               if "x2" not in sen.measured else "")
         out["sensor"] = (f"{('no', 'gaussian', 'uniform')[int(v[0])]} noise, std "
                          f"{v[1]:g} rad on x1 and {v[2]:g} rad/s on x2, quantization "
                          f"{v[3]:g} / {v[4]:g}{est}")
