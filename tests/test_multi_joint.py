@@ -192,11 +192,9 @@ DECOUPLED_DISTS = ("0.3*sin(3*t) + 0.1*x1", "0.2*cos(t)*x2")
 DECOUPLED_X0 = [[0.3, -0.2, 0.1, 0.4], [-0.1, 0.5, -0.3, 0.0]]
 
 
-def decoupled_runs(vlaw, opts):
-    """``(tr, ones)``: the decoupled two-pendulum plant under ``vlaw`` on the n-joint engine,
-    and each pendulum alone under its joint's controller on the one-joint numpy engine, both
-    with ``opts``."""
-    plant = TwoPendulums(TwoPendulumsParams())
+def decoupled_signals():
+    """``(refs, dists, dist)``: each pendulum's reference and disturbance, and the n-joint
+    disturbance ``dist(t, q, q')`` made of them (joint i's reads only joint i's state)."""
     refs = [Reference(r) for r in DECOUPLED_REFS]
     dists = [Disturbance(d) for d in DECOUPLED_DISTS]
 
@@ -204,6 +202,15 @@ def decoupled_runs(vlaw, opts):
         return np.stack([np.broadcast_to(d(t, q[:, i], dq[:, i]), q[:, i].shape)
                          for i, d in enumerate(dists)], axis=1)
 
+    return refs, dists, dist
+
+
+def decoupled_runs(vlaw, opts):
+    """``(tr, ones)``: the decoupled two-pendulum plant under ``vlaw`` on the n-joint engine,
+    and each pendulum alone under its joint's controller on the one-joint numpy engine, both
+    with ``opts``."""
+    plant = TwoPendulums(TwoPendulumsParams())
+    refs, dists, dist = decoupled_signals()
     tr = simulate_joints(plant, vlaw, refs, DECOUPLED_X0, opts, dist)
     x0 = np.array(DECOUPLED_X0)
     ones = [simulate(pendulum(values), vlaw.controllers[i], refs[i], dists[i],

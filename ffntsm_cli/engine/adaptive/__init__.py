@@ -14,6 +14,10 @@ Modules
 :mod:`~ffntsm_cli.engine.adaptive.driver`
     The entry points: :func:`integrate`, :func:`simulate_adaptive` (the engine's
     ``integrator: adaptive``) and :func:`settling_batch` (the fixed-time evidence).
+:mod:`~ffntsm_cli.engine.adaptive.joints`
+    The same on plants of n joints: :class:`~ffntsm_cli.engine.adaptive.joints.JointClosedLoop`,
+    :func:`~ffntsm_cli.engine.adaptive.joints.simulate_joints_adaptive` and
+    :func:`~ffntsm_cli.engine.adaptive.joints.joint_settling_batch`.
 """
 
 from ffntsm_cli.engine.adaptive.closed_loop import (

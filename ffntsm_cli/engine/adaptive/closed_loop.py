@@ -83,8 +83,9 @@ class BatchResult:
         Instant of the first entry into the band (interpolated), NaN when none.
     t_end : ndarray
         Where the integration of the trajectory stopped.
-    x_end : ndarray, shape (N, 2)
-        State there (``(x1, x1')`` for a first-order plant).
+    x_end : ndarray, shape (N, m)
+        State there (``(x1, x1')`` for a first-order plant, ``m = 2``; ``(q, q')`` of an
+        n-joint plant, ``m = 2n``).
     steps, rejected : ndarray of int
         Accepted and rejected steps.
     sliding_steps : ndarray of int
@@ -123,6 +124,9 @@ class ClosedLoop:
     default: the plugins' own), through
     :func:`~ffntsm_cli.engine.parameters.numpy_functions`, as the numpy loop does.
     """
+
+    #: The shape of each recorded sample of a trajectory beyond its time (one signal: none).
+    record_tail = ()
 
     def __init__(self, plant, controller, reference, disturbance, parameters=None):
         self.plant, self.controller = plant, controller

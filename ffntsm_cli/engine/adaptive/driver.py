@@ -96,7 +96,8 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
                    method, sliding and sample_dt is None and loop.can_slide)
     if grid is not None:
         opt.grid_dt, opt.n_grid = grid
-        opt.record = {name: np.full((opt.n_grid, n), np.nan) for name in SIGNALS}
+        opt.record = {name: np.full((opt.n_grid, n, *loop.record_tail), np.nan)
+                      for name in SIGNALS}
         opt.record["t"] = np.arange(opt.n_grid) * opt.grid_dt
     record = opt.record
     with np.errstate(all="ignore"):

@@ -118,6 +118,27 @@ def _jacobian(loop, t, y, f, h, u):
     return jac, (_rate(loop, t + dt, y, u) - f) / dt
 
 
+def _dense_solver(g, jac):
+    """``r -> (g I - J)^-1 r`` and the spectral radius of ``J`` (shape ``(m, m, N)``, ``m > 2``:
+    the states of an n-joint plant). A trajectory whose matrix is not finite or singular gets
+    NaN (its step is rejected) and an infinite radius."""
+    m = jac.shape[0]
+    mats = np.moveaxis(g * np.eye(m)[:, :, None] - jac, 2, 0)  # (N, m, m)
+    with np.errstate(all="ignore"):
+        good = np.isfinite(mats).all(axis=(1, 2))
+        good &= np.abs(np.linalg.det(np.where(good[:, None, None], mats, np.eye(m)))) > 0
+        safe = np.where(good[:, None, None], mats, np.eye(m))
+        inv = np.linalg.inv(safe)
+        inv[~good] = np.nan
+        eig = np.linalg.eigvals(np.where(good[:, None, None], np.moveaxis(jac, 2, 0), 0.0))
+    radius = np.where(good, np.abs(eig).max(axis=1), np.inf)
+
+    def solve(r):
+        return np.einsum("nij,jn->in", inv, r)
+
+    return solve, radius
+
+
 def _ros3(loop, t, y, f, h, t_new, u):
     """One step of the L-stable Rosenbrock method ROS3 of each trajectory.
 
@@ -135,6 +156,8 @@ def _ros3(loop, t, y, f, h, t_new, u):
             return r / piv
 
         radius = np.abs(jac[0, 0])
+    elif y.shape[0] > 2:
+        solve, radius = _dense_solver(g, jac)
     else:
         a, b, c, d = g - jac[0, 0], -jac[0, 1], -jac[1, 0], g - jac[1, 1]
         det = a * d - b * c

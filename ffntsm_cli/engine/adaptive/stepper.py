@@ -101,7 +101,7 @@ class _Outcome:
         self.status = np.full(n, HORIZON, dtype=object)
         self.t_settle = np.full(n, np.nan)
         self.t_end = np.full(n, np.nan)
-        self.x_end = np.full((2, n), np.nan)
+        self.x_end = np.full((max(m, 2), n), np.nan)
         self.steps = np.zeros(n, dtype=np.int64)
         self.rejected = np.zeros(n, dtype=np.int64)
         self.sliding_steps = np.zeros(n, dtype=np.int64)
@@ -115,7 +115,7 @@ class _Outcome:
         t_at, y_at = t_at[mask], y_at[:, mask]
         self.status[i] = code
         self.t_end[i] = t_at
-        if self.m == 2:
+        if self.m >= 2:
             self.x_end[:, i] = y_at
         else:
             self.x_end[0, i] = y_at[0]

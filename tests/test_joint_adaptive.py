@@ -1,0 +1,221 @@
+"""The adaptive integrator on n joints (ffntsm_cli.engine.adaptive.joints): against each joint
+run alone, a fine fixed RK4 step, the arm's energy, the controllers' bounds, and its faults."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ffntsm_cli.engine.adaptive import Band, settling_batch
+from ffntsm_cli.engine.adaptive.joints import (
+    JointBand,
+    joint_settling_batch,
+    simulate_joints_adaptive,
+)
+from ffntsm_cli.engine.multi_joint import JointSimulationError, simulate_joints
+from ffntsm_cli.engine.options import SimulationOptions
+from ffntsm_cli.model.controllers.vector import VectorLaw, joint_controllers
+from ffntsm_cli.model.errors import FfntsmError
+from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
+from ffntsm_cli.model.signals import Disturbance, Reference
+
+from .test_multi_joint import (
+    CONTROLLERS,
+    DECOUPLED_X0,
+    Pinched,
+    TwoPendulums,
+    TwoPendulumsParams,
+    decoupled_signals,
+    pendulum,
+)
+
+ARM = TwoLinkArm(TwoLinkArmParams(form="rigid_links"))
+ZERO = [Reference("0"), Reference("0")]
+
+
+def _off(p, t, x1, x2, e1, e2, r, dr, ddr, f, b):
+    """A law that never acts: ``v = 0`` on every joint (so ``u = 0``)."""
+    return 0.0 * x1, 0.0 * x1
+
+
+def unforced(n=2):
+    return VectorLaw("off", _off, np.zeros((n, 1)), ())
+
+
+def adaptive(t_final, dt=1e-3, rtol=1e-8, atol=1e-10, **kw):
+    return SimulationOptions(dt=dt, t_final=t_final, method="adaptive", engine="numpy",
+                             control_update="continuous", rtol=rtol, atol=atol, **kw)
+
+
+def joint_band(i, n, threshold):
+    """The band on joint ``i`` alone (the others' thresholds infinite)."""
+    th = np.full((n, 1), np.inf)
+    th[i] = threshold
+    return JointBand(th, th)
+
+
+# ---------------------------------------------------------------------------------------------
+# against independent runs
+
+
+@pytest.mark.parametrize("name", ["proposed", "proposed_exact"])
+def test_decoupled_plant_settles_as_each_joint_alone(name):
+    """Two pendulums side by side (diagonal B, F per joint; test_multi_joint's
+    ``decoupled_runs`` set-up): joint i's band entry equals the
+    one-joint adaptive integrator's on pendulum i alone. Not bit for bit: the error norm is
+    taken over all four states, so the joints share one step sequence and the two runs take
+    different steps; each solution is within the tolerance (rtol 1e-8), so the entries agree
+    to about rtol times the horizon's scale (measured: 2e-7 s), asserted to 1e-5 s."""
+    plant = TwoPendulums(TwoPendulumsParams())
+    refs, dists, dist = decoupled_signals()
+    vlaw = joint_controllers(CONTROLLERS[name], plant.joints)
+    x0 = np.array(DECOUPLED_X0)
+    for i, values in enumerate((plant.params.first, plant.params.second)):
+        mine = joint_settling_batch(plant, vlaw, refs, dist, x0, t_max=5.0,
+                                    band=joint_band(i, 2, 1e-3), rtol=1e-8, atol=1e-10)
+        alone = settling_batch(pendulum(values), vlaw.controllers[i], refs[i], dists[i],
+                               x0[:, [i, 2 + i]], t_max=5.0, band=Band(1e-3, 1e-3),
+                               rtol=1e-8, atol=1e-10)
+        assert list(mine.status) == ["settled"] * 2 == list(alone.status)
+        assert np.all(mine.t_settle > 0.5)  # a real transient, not the initial state
+        np.testing.assert_allclose(mine.t_settle, alone.t_settle, rtol=0, atol=1e-5)
+
+
+def test_adaptive_trajectory_agrees_with_rk4_at_a_small_step():
+    """The arm tracking a moving reference under a disturbance, the proposed law at every
+    stage: the adaptive record (rtol 1e-9) against fixed-step RK4 with continuous control at
+    dt = 2e-4, on every sample of the common grid. The laws' exponents switch where
+    ``|s_i| = 1`` and the ``tanh(lambda s_i / 2)`` is steep, kinks in the right-hand side where
+    both integrators lose their order: the records agree to 1e-5 (measured 3.2e-6 at
+    t = 1.66 s over 2 s; elsewhere below 1e-6)."""
+    vlaw = joint_controllers({"type": "proposed", "label": "p", "k": [2.0, 1.5]}, ARM.joints)
+    refs = [Reference("sin(0.5*pi*t)"), Reference("0.5*cos(0.5*pi*t)")]
+    dist = _arm_disturbance()
+    x0 = [[1.0, -0.5, 0.5, 0.0], [-0.3, 0.4, 0.0, 1.0]]
+    dt = 2e-4
+    fixed = simulate_joints(ARM, vlaw, refs, x0,
+                            SimulationOptions(dt=dt, t_final=1.5, method="rk4",
+                                              control_update="continuous", engine="numpy"),
+                            dist)
+    mine = simulate_joints_adaptive(ARM, vlaw, refs, x0, adaptive(1.5, dt, 1e-9, 1e-11), dist)
+    assert mine.q.shape == fixed.q.shape == (7501, 2, 2)
+    np.testing.assert_array_equal(mine.t, fixed.t)
+    for a, b in ((mine.q, fixed.q), (mine.dq, fixed.dq), (mine.e1, fixed.e1)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-5)
+    assert np.abs(mine.e1[0]).max() > 0.5  # a transient to agree on
+    assert mine.info["steps"].max() < 5000  # error control, not a fixed fine step
+
+
+def _arm_disturbance():
+    d = [Disturbance("0.5*sin(2*t)"), Disturbance("0.5*cos(2*t)")]
+
+    def dist(t, q, dq):
+        return np.stack([np.broadcast_to(di(t, q[:, 0], dq[:, 0]), q[:, 0].shape)
+                         for di in d], axis=1)
+
+    return dist
+
+
+def test_unforced_frictionless_arm_keeps_its_energy_to_the_tolerance():
+    """``g = 0``, ``u = 0``, ``d = 0``: ``T = dq^T M dq / 2`` with ``M = B^-1`` is constant.
+    The drift over 3 s is of the tolerance's order: below 100 rtol T at rtol 1e-9, and it
+    grows when the tolerance is loosened (the check can fail)."""
+    arm = TwoLinkArm(TwoLinkArmParams(form="rigid_links", g=0.0))
+
+    def drift(rtol):
+        tr = simulate_joints_adaptive(arm, unforced(), ZERO, [-0.5, 0.8, 0.6, -1.2],
+                                      adaptive(3.0, 1e-2, rtol, rtol * 1e-2))
+        q, dq = tr.q[:, 0], tr.dq[:, 0]
+        _, B = arm.drift_gain(q, dq)
+        T = 0.5 * np.einsum("ki,kij,kj->k", dq, np.linalg.inv(B), dq)
+        return np.abs(T - T[0]).max() / T[0]
+
+    tight, loose = drift(1e-9), drift(1e-5)
+    assert tight < 100 * 1e-9, tight
+    assert loose > 10 * tight, (loose, tight)
+
+
+# ---------------------------------------------------------------------------------------------
+# the controllers' bounds
+
+
+EVIDENCE_LAWS = {
+    "proposed": {"type": "proposed", "label": "proposed", "m1": 1.8, "m2": 5 / 9, "n1": 1.8,
+                 "n2": 5 / 9, "k": 2, "h": 0.1, "lambda": 100, "switching": "smooth",
+                 "derivative_term": "exact"},
+    "li": {"type": "li", "label": "li", "k1": 1, "a1": 1.5, "k2": 1, "a2": 8, "alpha": 10,
+           "beta": 10, "gamma1": 1.5, "gamma2": 2 / 3, "k": 2.1, "rho": 500},
+}
+
+
+@pytest.mark.parametrize("name", sorted(EVIDENCE_LAWS))
+def test_settling_times_are_within_each_bound(name):
+    """The arm of configs/arm_evidence.yaml regulated to 0 under ``|d_i| <= 0.5`` (below the
+    switching gains): from states of size 0.1 to 30, every joint enters the band within the
+    controller's overall bound (the largest of the joints' bounds)."""
+    vlaw = joint_controllers(EVIDENCE_LAWS[name], ARM.joints)
+    bound = max(c.bound().t_max for c in vlaw.controllers)
+    u = np.random.default_rng(3).standard_normal((4, 4))
+    x0 = np.array([0.1, 1.0, 5.0, 30.0])[:, None] * u / np.linalg.norm(u, axis=1)[:, None]
+    x0 = x0[ARM.inside(x0[:, :2], x0[:, 2:])]
+    res = joint_settling_batch(ARM, vlaw, ZERO, _arm_disturbance(), x0, t_max=10.0,
+                               band=JointBand(0.01, 0.05), rtol=1e-4, atol=1e-7)
+    assert list(res.status) == ["settled"] * len(x0), res.reason
+    assert np.all(res.t_settle <= bound), (res.t_settle, bound)
+    assert np.all(res.closest <= 1.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# faults, per trajectory
+
+
+def test_singular_gain_ends_only_its_trajectory_and_names_the_state():
+    """``B = diag(1, max(q1, 0))``: the trajectory whose ``q1`` runs down to 0 faults there
+    with the singular-B message; the other (``q1`` moving away from 0) reaches the horizon."""
+    plant = Pinched(Pinched.Params())  # F = 0
+    x0 = [[0.5, 0.0, -1.0, 0.0], [0.5, 0.0, 1.0, 0.0]]
+    res = joint_settling_batch(plant, unforced(), ZERO, None, x0, t_max=1.0,
+                               band=JointBand(1e-9, 1e-9))
+    assert list(res.status) == ["gain", "horizon"]
+    assert "B(q) singular" in res.reason[0] and "t = 0.5" in res.reason[0]
+    assert res.x_end[0, 0] == pytest.approx(0.0, abs=1e-6)  # q1 at the singular set
+    with pytest.raises(JointSimulationError) as info:
+        simulate_joints_adaptive(plant, unforced(), ZERO, x0, adaptive(1.0))
+    err = info.value
+    assert err.controller == "off" and err.t == pytest.approx(0.5, abs=1e-6)
+    assert set(err.joint_state) == {"q1", "q2", "dq1", "dq2"}
+    assert "trajectory 0 of 2" in str(err) and "\n" not in str(err)
+
+
+def test_leaving_the_valid_region_is_a_fault_of_that_trajectory():
+    plant = TwoPendulums(TwoPendulumsParams())  # valid while |a|, |b| < pi/2
+    x0 = [[0.0, 0.0, 0.1, 0.0], [0.0, 1.5, 0.0, 5.0]]
+    res = joint_settling_batch(plant, unforced(), ZERO, None, x0, t_max=0.2,
+                               band=JointBand(1e-9, 1e-9))
+    assert list(res.status) == ["horizon", "region"]
+    assert "|a| < pi/2 and |b| < pi/2" in res.reason[1]
+    assert abs(res.x_end[1, 1]) >= np.pi / 2 - 1e-6
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input, one line each
+
+
+def test_a_law_with_states_is_refused():
+    vlaw = joint_controllers({"type": "super_twisting", "label": "st"}, ARM.joints)
+    with pytest.raises(FfntsmError, match=r"^controller 'st' carries a state \(v\).*rk4 or "
+                                          r"euler$"):
+        simulate_joints_adaptive(ARM, vlaw, ZERO, [0.1, 0, 0, 0], adaptive(0.1))
+
+
+def test_sampled_control_is_refused():
+    opts = replace(adaptive(0.1), control_update="sampled")
+    with pytest.raises(FfntsmError, match="control_update must be continuous$"):
+        simulate_joints_adaptive(ARM, unforced(), ZERO, [0.1, 0, 0, 0], opts)
+
+
+def test_initial_states_of_the_wrong_width_are_refused():
+    with pytest.raises(FfntsmError, match=r"x0 must have shape \(N, 4\), got \(1, 3\)"):
+        simulate_joints_adaptive(ARM, unforced(), ZERO, [0.1, 0, 0], adaptive(0.1))
