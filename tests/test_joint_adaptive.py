@@ -21,6 +21,7 @@ from ffntsm_cli.model.errors import FfntsmError
 from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
 from ffntsm_cli.model.signals import Disturbance, Reference
 
+from .conftest import one_config_error
 from .test_multi_joint import (
     CONTROLLERS,
     DECOUPLED_X0,
@@ -219,3 +220,44 @@ def test_sampled_control_is_refused():
 def test_initial_states_of_the_wrong_width_are_refused():
     with pytest.raises(FfntsmError, match=r"x0 must have shape \(N, 4\), got \(1, 3\)"):
         simulate_joints_adaptive(ARM, unforced(), ZERO, [0.1, 0, 0], adaptive(0.1))
+
+
+ARM_FILE = """\
+name: arm_adaptive
+plant: {type: two_link_arm}
+reference: ["0", "0"]
+disturbance: ["0", "0"]
+initial_state: {x1: [0.5, -0.2], x2: [0.0, 0.0]}
+controllers:
+  - {type: %s, label: c}
+simulation: {integrator: adaptive, dt: 0.001, t_final: 1, control_update: %s}
+"""
+
+
+@pytest.mark.parametrize("law, update, field, words", [
+    ("proposed", "sampled", "simulation.control_update", "must be continuous with integrator "
+                                                         "adaptive on n joints"),
+    ("super_twisting", "continuous", "simulation.integrator",
+     "controllers[0] (super_twisting 'c') carries a state ('v',): on n joints it runs on rk4 "
+     "or euler, not adaptive"),
+])
+def test_an_unsupported_adaptive_combination_is_one_line(tmp_path, law, update, field, words):
+    path = tmp_path / "arm.yaml"
+    path.write_text(ARM_FILE % (law, update), encoding="utf-8")
+    line = one_config_error(path)
+    assert field in line and words in line, line
+
+
+def test_an_adaptive_n_joint_file_runs(tmp_path):
+    """``ffntsm run`` on an n-joint file with ``integrator: adaptive``: metrics from the
+    adaptive record, the manifest naming the engine."""
+    import json
+
+    from ffntsm_cli.app.runner import run_experiment
+
+    path = tmp_path / "arm.yaml"
+    path.write_text(ARM_FILE % ("proposed", "continuous"), encoding="utf-8")
+    out = run_experiment(path, out=tmp_path / "run").run_dir
+    manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    assert manifest["engines"]["c"]["reason"].startswith("integrator: adaptive")
+    assert "c,proposed" in (out / "metrics.csv").read_text(encoding="utf-8")

@@ -145,7 +145,7 @@ def test_maps_by_joint_name_resolve_to_the_lists():
     ({"metrics": {"threshold": [0.1, 0.1, 0.1]}}, "metrics.threshold: 3 values for the 2 joints"),
     ({"controllers": [{"type": "proposed", "label": "p", "switching": ["sign", "smooth"]}]},
      "controllers[0].switching: chooses the law"),
-    ({"simulation": {"integrator": "adaptive"}}, "simulation.integrator"),
+    ({"simulation": {"integrator": "adaptive"}}, "simulation.control_update: must be continuous"),
 ])
 def test_a_one_joint_spelling_is_refused_on_two_joints(change, where):
     with pytest.raises(ConfigError) as info:

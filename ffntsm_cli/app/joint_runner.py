@@ -4,7 +4,8 @@
 (:func:`~ffntsm_cli.config.joint_models.is_joint_experiment`) to :func:`execute_joint` and
 :func:`write_joint_outputs`: every controller runs with
 :func:`~ffntsm_cli.engine.joint_kernels.simulate_joints_compiled` (the compiled n-joint
-engine, the numpy one where no kernel can be built; each law per joint,
+engine, the numpy one where no kernel can be built; with ``integrator: adaptive``
+:func:`~ffntsm_cli.engine.adaptive.joints.simulate_joints_adaptive`; each law per joint,
 eq. (33) in vector form), its metrics come from :func:`~ffntsm_cli.model.joint_metrics.
 joint_metrics`, and the files from :mod:`ffntsm_cli.report.joint_report`.
 """
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffntsm_cli.config import resolved_yaml
+from ffntsm_cli.engine.adaptive.joints import simulate_joints_adaptive
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
@@ -115,8 +117,10 @@ def execute_joint(experiment, progress=None):
         if progress:
             progress(vlaw.label, 0.0)
         try:
-            trajs[vlaw.label] = simulate_joints_compiled(built.plant, vlaw, built.references,
-                                                         x0, options, built.disturbance)
+            run = (simulate_joints_adaptive if options.method == "adaptive"
+                   else simulate_joints_compiled)
+            trajs[vlaw.label] = run(built.plant, vlaw, built.references, x0, options,
+                                    built.disturbance)
             rows.append(joint_row(experiment, vlaw, built.joints, trajs[vlaw.label]))
         except SimulationError as exc:
             failures[vlaw.label] = exc

@@ -227,6 +227,31 @@ def resolve_controller(entry: dict, index: int, joints) -> tuple[dict | None, li
     return resolved, []
 
 
+def _adaptive_problems(experiment) -> list:
+    """``integrator: adaptive`` on n joints (:mod:`ffntsm_cli.engine.adaptive.joints`): the law
+    at every stage (``control_update: continuous``), no controller with states, no sweep."""
+    sim = experiment.simulation
+    if sim.integrator != "adaptive":
+        return []
+    problems = []
+    if sim.control_update != "continuous":
+        problems.append((("simulation", "control_update"), "must be continuous with integrator "
+                         "adaptive on n joints (the law is evaluated at every stage)"))
+    for i, entry in enumerate(experiment.controllers):
+        model = registry.config_model(registry.CONTROLLERS, entry["type"])
+        ctrl = registry.create(registry.CONTROLLERS, model.model_validate(
+            {k: (v[0] if isinstance(v, list) else v) for k, v in entry.items()}))
+        if ctrl.carried_state_names:
+            problems.append((("simulation", "integrator"), f"controllers[{i}] ({entry['type']} "
+                             f"{entry['label']!r}) carries a state "
+                             f"{tuple(ctrl.carried_state_names)}: on n joints it runs on rk4 "
+                             "or euler, not adaptive"))
+    if experiment.sweep is not None:
+        problems.append((("simulation", "integrator"), "a sweep on n joints runs on rk4 or "
+                         "euler, not adaptive"))
+    return problems
+
+
 def _prepare(data: dict) -> dict:
     """Turn every per-joint field of a raw document into its list (the canonical form) and
     check the counts; raise :class:`FieldErrors` with every problem."""
@@ -332,9 +357,7 @@ def joint_experiment_model():
         def _checks(self):
             problems = []
             sim = self.simulation
-            if sim.integrator not in ("rk4", "euler"):
-                problems.append((("simulation", "integrator"), "the n-joint engine runs rk4 "
-                                 "or euler (adaptive: one joint only, yet)"))
+            problems += _adaptive_problems(self)
             if sim.record_every != 1:
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))
