@@ -261,3 +261,58 @@ def test_an_adaptive_n_joint_file_runs(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
     assert manifest["engines"]["c"]["reason"].startswith("integrator: adaptive")
     assert "c,proposed" in (out / "metrics.csv").read_text(encoding="utf-8")
+
+
+# ---------------------------------------------------------------------------------------------
+# the evidence on the adaptive integrator
+
+
+def test_adaptive_evidence_locates_the_entry_a_fine_rk4_record_brackets(tmp_path):
+    """``evidence:`` with ``integrator: adaptive``: each state's settling time (the entry
+    located on the dense output) lies within one sample of the first sample in the band of a
+    fixed-step RK4 run with the law at every stage at dt = 2e-4 (an independent integration);
+    EVIDENCE.md names the integrator and its tolerance."""
+    import csv
+
+    import yaml
+    from typer.testing import CliRunner
+
+    from ffntsm_cli.app.joint_evidence import initial_states
+    from ffntsm_cli.app.joint_runner import build_joint
+    from ffntsm_cli.cli.main import app
+    from ffntsm_cli.config import load_experiment
+
+    from .test_joint_runs import ARM as RUN
+
+    doc = {**RUN, "reference": ["0", "0"], "disturbance": ["0.3*sin(2*t)", "0.3*cos(2*t)"],
+           "controllers": RUN["controllers"][:1],
+           "simulation": {"integrator": "adaptive", "control_update": "continuous",
+                          "dt": 0.001, "t_final": 1.0, "rtol": 1e-6, "atol": 1e-9},
+           "evidence": {"n": 4, "r_min": 0.05, "r_max": 20.0, "seed": 1, "threshold": 0.02,
+                        "threshold2": 0.05, "t_max": 3.0}}
+    cfg = tmp_path / "arm.yaml"
+    cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(tmp_path / "run")])
+    assert res.exit_code == 0, res.output
+    text = (tmp_path / "run" / "EVIDENCE.md").read_text(encoding="utf-8")
+    assert "**Adaptive**" in text and "`rtol = 1e-06`, `atol = 1e-09`" in text
+    with open(tmp_path / "run" / "evidence.csv", newline="") as fh:
+        row = next(csv.DictReader(fh))
+    assert row["integrator"] == "adaptive" and row["settled"] == "4", row
+    experiment = load_experiment(cfg)[0]
+    built, ev = build_joint(experiment), experiment.evidence
+    _, x0, _ = initial_states(ev, built.plant)
+    vlaw = built.laws[0]
+    dt = 2e-4
+    fixed = simulate_joints(built.plant, vlaw, built.references, x0,
+                            SimulationOptions(dt=dt, t_final=ev.t_max, method="rk4",
+                                              control_update="continuous", engine="numpy"),
+                            built.disturbance)
+    inside = np.maximum(np.abs(fixed.e1) / ev.threshold,
+                        np.abs(fixed.e2) / ev.threshold2).max(axis=2) <= 1.0
+    first = fixed.t[np.argmax(inside, axis=0)]
+    mine = joint_settling_batch(built.plant, vlaw, built.references, built.disturbance, x0,
+                                t_max=ev.t_max, band=JointBand(ev.threshold, ev.threshold2),
+                                rtol=1e-6, atol=1e-9)
+    assert np.all(first - dt - 1e-6 <= mine.t_settle) and np.all(mine.t_settle <= first + 1e-6)
+    assert float(row["worst_time"]) == pytest.approx(mine.t_settle.max(), rel=1e-12)

@@ -8,8 +8,12 @@ the redraws are counted. The **settling time** is the first sample ``t_k = k dt`
 every joint is inside the band, ``|e1_i| <= threshold`` and ``|e2_i| <= threshold2``, within
 the horizon ``t_max``.
 
-Unlike the one-joint evidence (:mod:`ffntsm_cli.app.evidence`, adaptive Dormand-Prince with the
-law evaluated at every stage), the n-joint engines integrate with a fixed step only: here the
+With ``simulation.integrator: adaptive`` (as the one-joint evidence,
+:mod:`ffntsm_cli.app.evidence`) every trajectory runs on the n-joint adaptive integrator
+(:func:`~ffntsm_cli.engine.adaptive.joints.joint_settling_batch`: ``simulation.rtol``,
+``atol``, ``max_step``, the law at every stage) until its first entry into the band, located
+between steps on the dense output (not resolved to ``dt``), or ``t_max``; a failure is a
+status with its reason. Otherwise the
 compiled n-joint engine (:func:`~ffntsm_cli.engine.joint_kernels.simulate_joints_compiled`)
 with the config's ``simulation.integrator`` (RK4 or Euler) and ``dt``, the control sampled at
 ``k dt`` and held, each trajectory's record scanned for its settling time (resolved to ``dt``),
@@ -33,6 +37,7 @@ from ffntsm_cli.app.batches import RECORD_BYTES
 from ffntsm_cli.app.evidence import verdict
 from ffntsm_cli.app.joint_sweep import RECORD_COLUMNS
 from ffntsm_cli.engine.adaptive import HORIZON, SETTLED
+from ffntsm_cli.engine.adaptive.joints import JointBand, joint_settling_batch
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.model.errors import ConfigError, SimulationError
 
@@ -121,9 +126,29 @@ def settling(tr, cfg) -> tuple[np.ndarray, np.ndarray]:
     return np.where(settled, tr.t[first], np.nan), a.min(axis=0)
 
 
+def run_adaptive(experiment, built, vlaw, x0, progress=None) -> Outcome:
+    """One controller from every state of ``x0`` on the adaptive integrator (module
+    docstring): the band entry located on the dense output, a status per trajectory."""
+    cfg, sim = experiment.evidence, experiment.simulation
+    tick = None if progress is None else (lambda f: progress(vlaw.label, f))
+    res = joint_settling_batch(built.plant, vlaw, built.references, built.disturbance, x0,
+                               t_max=cfg.t_max, band=JointBand(cfg.threshold, cfg.threshold2),
+                               rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step,
+                               progress=tick)
+    failed = res.failed
+    status = np.where(failed, "failed", res.status).astype(object)
+    reasons = [why.split(" at t = ")[0] for why, bad in zip(res.reason, failed, strict=True)
+               if bad]
+    return Outcome(np.where(res.status == SETTLED, res.t_settle, np.nan), status,
+                   res.closest, reasons)
+
+
 def run_controller(experiment, built, vlaw, x0, progress=None) -> Outcome:
     """One controller from every state of ``x0``; a chunk with a failing trajectory is run
-    again one trajectory at a time, so that only that trajectory is lost."""
+    again one trajectory at a time, so that only that trajectory is lost. With
+    ``integrator: adaptive``: :func:`run_adaptive`."""
+    if experiment.simulation.integrator == "adaptive":
+        return run_adaptive(experiment, built, vlaw, x0, progress)
     cfg = experiment.evidence
     options = replace(experiment.simulation.options(), t_final=cfg.t_max)
     per = RECORD_COLUMNS * len(built.joints) * (options.steps + 1) * 8

@@ -25,6 +25,25 @@ COLUMNS = ["label", "controller", "bound", "t_max", "n", "redrawn", "settled", "
            "median_time", "closest_not_settled", "holds", "margin", "verdict"]
 
 
+def _method(cfg, sim) -> str:
+    """The definition of the settling time and the integrator that measured it."""
+    band = (f"every joint is in the band `|e1_i| <= {cfg.threshold:g}` and "
+            f"`|e2_i| <= {cfg.threshold2:g}`, within `t_max = {cfg.t_max:g}` s.")
+    if sim.integrator == "adaptive":
+        step = "" if sim.max_step is None else f", `max_step = {sim.max_step:g}` s"
+        return (f"**Settling time**: the first instant at which {band} **Adaptive**: each "
+                "trajectory runs on the n-joint adaptive integrator (Dormand-Prince 5(4), ROS3 "
+                f"on stiff stretches) with `rtol = {sim.rtol:g}`, `atol = {sim.atol:g}`{step}, "
+                "the law evaluated at every stage, and the band entry is located between steps "
+                "on the dense output (not resolved to a sample).")
+    return (f"**Settling time**: the first sample `t_k = k dt` at which {band} **Fixed step**: "
+            "the n-joint engines have no adaptive integrator, so each trajectory runs on the "
+            f"compiled n-joint engine with `{sim.integrator}` at "
+            f"`dt = {sim.dt:g}` s, the control sampled at `k dt` and held (the one-joint "
+            "evidence uses the adaptive integrator); the settling time is resolved to `dt`, and "
+            "the sample's range is where the fixed step is stable.")
+
+
 def report_text(experiment, r, redrawn, rows) -> str:
     """EVIDENCE.md of an n-joint experiment."""
     cfg, sim = experiment.evidence, experiment.simulation
@@ -39,16 +58,9 @@ def report_text(experiment, r, redrawn, rows) -> str:
         f"`numpy.random.default_rng({cfg.seed})`; {redrawn} draws outside the valid region "
         "were redrawn.",
         "",
-        f"**Settling time**: the first sample `t_k = k dt` at which every joint is in the band "
-        f"`|e1_i| <= {cfg.threshold:g}` and `|e2_i| <= {cfg.threshold2:g}`, within "
-        f"`t_max = {cfg.t_max:g}` s. **Fixed step**: the n-joint engines have no adaptive "
-        f"integrator, so each trajectory runs on the compiled n-joint engine with "
-        f"`{sim.integrator}` at `dt = {sim.dt:g}` s, the control sampled at `k dt` and held "
-        "(the one-joint evidence uses the adaptive integrator); the settling time is resolved "
-        "to `dt`, and the sample's range is where the fixed step is stable. The bound is each "
-        "controller's overall one, the largest of its joints' (exact model, `|d_i|` below "
-        "joint i's switching gain). `holds` needs every trajectory settled and the worst "
-        "within the bound.",
+        _method(cfg, sim) + " The bound is each controller's overall one, the largest of its "
+        "joints' (exact model, `|d_i|` below joint i's switching gain). `holds` needs every "
+        "trajectory settled and the worst within the bound.",
         "",
         "## Worst case against each bound (`evidence.csv`)",
         "",
