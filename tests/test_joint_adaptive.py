@@ -61,27 +61,33 @@ def joint_band(i, n, threshold):
 # against independent runs
 
 
-@pytest.mark.parametrize("name", ["proposed", "proposed_exact"])
-def test_decoupled_plant_settles_as_each_joint_alone(name):
+@pytest.mark.parametrize("name, rtol, tol", [("proposed", 1e-8, 1e-5),
+                                             ("proposed_exact", 1e-8, 1e-5),
+                                             ("polyakov", 1e-6, 1e-4), ("zuo", 1e-6, 1e-4)])
+def test_decoupled_plant_settles_as_each_joint_alone(name, rtol, tol):
     """Two pendulums side by side (diagonal B, F per joint; test_multi_joint's
     ``decoupled_runs`` set-up): joint i's band entry equals the
     one-joint adaptive integrator's on pendulum i alone. Not bit for bit: the error norm is
     taken over all four states, so the joints share one step sequence and the two runs take
-    different steps; each solution is within the tolerance (rtol 1e-8), so the entries agree
-    to about rtol times the horizon's scale (measured: 2e-7 s), asserted to 1e-5 s."""
+    different steps; each solution is within the tolerance, so the entries agree to the
+    tolerance's order (measured at rtol 1e-8: 2e-7 s; at rtol 1e-6 with the sliding motion
+    joint by joint, Polyakov and Zuo: 4e-6 s), asserted to ``tol``."""
     plant = TwoPendulums(TwoPendulumsParams())
     refs, dists, dist = decoupled_signals()
     vlaw = joint_controllers(CONTROLLERS[name], plant.joints)
     x0 = np.array(DECOUPLED_X0)
     for i, values in enumerate((plant.params.first, plant.params.second)):
         mine = joint_settling_batch(plant, vlaw, refs, dist, x0, t_max=5.0,
-                                    band=joint_band(i, 2, 1e-3), rtol=1e-8, atol=1e-10)
+                                    band=joint_band(i, 2, 1e-3), rtol=rtol,
+                                    atol=rtol * 1e-2)
         alone = settling_batch(pendulum(values), vlaw.controllers[i], refs[i], dists[i],
                                x0[:, [i, 2 + i]], t_max=5.0, band=Band(1e-3, 1e-3),
-                               rtol=1e-8, atol=1e-10)
+                               rtol=rtol, atol=rtol * 1e-2)
         assert list(mine.status) == ["settled"] * 2 == list(alone.status)
         assert np.all(mine.t_settle > 0.5)  # a real transient, not the initial state
-        np.testing.assert_allclose(mine.t_settle, alone.t_settle, rtol=0, atol=1e-5)
+        np.testing.assert_allclose(mine.t_settle, alone.t_settle, rtol=0, atol=tol)
+        if name in ("polyakov", "zuo"):  # sign switching: joints slide, in few steps
+            assert np.all(mine.sliding_steps > 10) and np.all(mine.steps < 200)
 
 
 def test_adaptive_trajectory_agrees_with_rk4_at_a_small_step():

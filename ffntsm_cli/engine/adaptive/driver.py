@@ -109,7 +109,8 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
                     rej=np.zeros(n, dtype=bool),
                     grid=np.zeros(n, dtype=np.int64), k=np.zeros(n, dtype=np.int64), u=u0,
                     slide=np.zeros(n, dtype=bool), rest=np.zeros(n, dtype=bool),
-                    score=np.zeros(n), sign=np.zeros(n))
+                    score=np.zeros((*loop.record_tail, n)), sign=np.zeros((*loop.record_tail, n)),
+                    joint=np.zeros((loop.n, n), dtype=np.int8) if loop.record_tail else None)
         # the initial state: a fault, an entry at t = 0, the first grid sample
         code = loop.fault(w.y, w.t)
         done = code != ""

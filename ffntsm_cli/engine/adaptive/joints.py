@@ -18,13 +18,16 @@ What carries over and what does not, from what the step control does:
   y6|``, max over the states) does not depend on the number of states, and the Rosenbrock
   solve is the dense ``(g I - J)^-1`` of :func:`~ffntsm_cli.engine.adaptive.schemes.
   _dense_solver` for ``2n > 2`` states.
-* **The sliding motion does not**: the step control follows one surface per trajectory (one
-  ``s``, its chattering count, its projection along ``x2``, its rest at ``e1 = 0``), while an
-  n-joint trajectory has n surfaces ``s_i`` reached at different times. :attr:`can_slide` is
-  False, so every stage evaluates the law, and a switching law (``sign(s_i)``: Polyakov, Zuo)
-  chatters across ``s_i = 0`` with steps of about ``(atol + rtol |y|) / gain`` once a joint is
-  on its surface (many more steps than with the one-joint sliding motion; the settling time
-  stays within the tolerance's order).
+* **The sliding motion** carries over joint by joint, not as it is: the one-joint step control
+  follows one surface per trajectory (one ``s``, its chattering count, its projection along
+  ``x2``, its rest at ``e1 = 0``), while an n-joint trajectory has n surfaces ``s_i`` reached
+  at different times. Each joint has its own mode (free, sliding on ``s_i = 0``, resting at
+  ``e_i = 0``) by the one-joint rules (:mod:`ffntsm_cli.engine.adaptive.joint_sliding`, which
+  says why that is Filippov's solution with the exact model of eq. (33)); without it
+  (``sliding=False``) a switching law (``sign(s_i)``: Polyakov, Zuo) chatters across
+  ``s_i = 0`` with steps of about ``(atol + rtol |y|) / gain`` (measured, Polyakov on the two
+  decoupled pendulums of the tests at rtol 1e-6: 2e4 step attempts by t = 0.2 s without it,
+  40-80 steps to the band entry with it).
 * **Control updates**: the law at every stage only (``control_update: continuous``); a held
   input and a controller with states (super-twisting's ``v``) are refused, one line each.
 
@@ -43,6 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ffntsm_cli.engine.adaptive import joint_sliding
 from ffntsm_cli.engine.adaptive.closed_loop import ENGINE_CODES, FAILURES, Band, BatchResult
 from ffntsm_cli.engine.adaptive.driver import ADAPTIVE_ENGINE, MAX_STEPS, integrate
 from ffntsm_cli.engine.multi_joint import JointSimulationError, JointTrajectory, _accel
@@ -85,7 +89,6 @@ class JointClosedLoop:
     """
 
     first_order = False
-    can_slide = False
 
     def __init__(self, plant, vlaw: VectorLaw, references, disturbance=None):
         n = plant.dof
@@ -128,11 +131,35 @@ class JointClosedLoop:
         out[: self.n] = dq.T
         out[self.n:] = _accel(F, B, u, self.disturbance(t, q, dq)).T
 
-    def sliding_rate(self, t, y, out, u=None):
-        """Not used: no sliding motion on n joints (:attr:`can_slide`, module docstring)."""
-        raise NotImplementedError("no sliding motion on n joints")
+    # -- the sliding motion, joint by joint (:mod:`ffntsm_cli.engine.adaptive.joint_sliding`) --
 
-    resting_rate = sliding_rate
+    @property
+    def can_slide(self) -> bool:
+        """True when every joint's controller exposes its surface ``s(e1, e2)``."""
+        if not self.vlaw.controllers:
+            return False
+        for c in self.vlaw.controllers:
+            try:
+                c.surface(np.zeros(1), np.zeros(1))
+            except (AttributeError, NotImplementedError):
+                return False
+        return True
+
+    def surface_of(self, i):
+        """Joint ``i``'s surface ``s_i(e1, e2)``."""
+        return self.vlaw.controllers[i].surface
+
+    def groups(self, w, dp5, ros3):
+        """:func:`~ffntsm_cli.engine.adaptive.joint_sliding.groups`."""
+        return joint_sliding.groups(self, w, dp5, ros3)
+
+    def sliding_modes(self, loop, w, acc, after_reject, t_new, y_new, f_new, rtol, atol):
+        """:func:`~ffntsm_cli.engine.adaptive.joint_sliding.sliding_modes`."""
+        joint_sliding.sliding_modes(self, w, acc, after_reject, t_new, y_new, f_new, rtol, atol)
+
+    def sliding_input(self, t, y, modes, u):
+        """:func:`~ffntsm_cli.engine.adaptive.joint_sliding.sliding_input`."""
+        return joint_sliding.sliding_input(self, t, y, modes, u)
 
     def observe(self, t, y, u=None):
         """The recorded signals by the names of :data:`~ffntsm_cli.engine.results.SIGNALS`
@@ -218,7 +245,7 @@ def simulate_joints_adaptive(plant, vlaw: VectorLaw, references, x0,
     n_rec = o.steps + 1
     res, rec = integrate(loop, y0, o.steps * o.dt, rtol=o.rtol, atol=o.atol,
                          max_step=o.max_step, grid=(o.dt, n_rec), max_steps=o.max_steps,
-                         progress=progress)
+                         sliding=o.sliding, progress=progress)
     failed = np.flatnonzero(res.failed)
     if failed.size:
         i = int(failed[np.argmin(res.t_end[failed])])
@@ -239,7 +266,8 @@ def simulate_joints_adaptive(plant, vlaw: VectorLaw, references, x0,
 def joint_settling_batch(plant, vlaw: VectorLaw, references, disturbance, x0, *,
                          t_max: float, band: JointBand, rtol: float = 1e-6,
                          atol: float = 1e-9, max_step: float | None = None,
-                         max_steps: int = MAX_STEPS, progress=None) -> BatchResult:
+                         max_steps: int = MAX_STEPS, sliding: bool = True,
+                         progress=None) -> BatchResult:
     """Settling instants of a batch of n-joint initial states, a status per trajectory.
 
     Each trajectory runs, the law at every stage, until every joint is inside ``band`` (a
@@ -254,8 +282,8 @@ def joint_settling_batch(plant, vlaw: VectorLaw, references, disturbance, x0, *,
     t_max : float
         Horizon, s.
     band : JointBand
-    rtol, atol, max_step, max_steps
-        As :func:`~ffntsm_cli.engine.adaptive.driver.integrate`.
+    rtol, atol, max_step, max_steps, sliding
+        As :func:`~ffntsm_cli.engine.adaptive.driver.integrate` (``sliding``: per joint).
     progress : callable, optional
 
     Returns
@@ -265,5 +293,6 @@ def joint_settling_batch(plant, vlaw: VectorLaw, references, disturbance, x0, *,
     """
     loop = JointClosedLoop(plant, vlaw, references, disturbance)
     res, _ = integrate(loop, _states(plant, x0), t_max, rtol=rtol, atol=atol,
-                       max_step=max_step, band=band, max_steps=max_steps, progress=progress)
+                       max_step=max_step, band=band, max_steps=max_steps, sliding=sliding,
+                       progress=progress)
     return res

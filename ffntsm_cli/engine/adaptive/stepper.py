@@ -75,7 +75,7 @@ class _Active:
     """The working arrays of the trajectories still running (``idx`` into the batch)."""
 
     FIELDS = ("idx", "t", "h", "y", "f", "stiff", "count", "calm", "rej", "grid", "k", "u",
-              "slide", "rest", "score", "sign")
+              "slide", "rest", "score", "sign", "joint")
 
     def __init__(self, **arrays):
         for name in self.FIELDS:
@@ -178,9 +178,12 @@ def _advance(loop, w, out, opt):
     y_new, f_new = np.empty_like(w.y), np.empty_like(w.y)
     err_vec, q = np.empty_like(w.y), np.empty((4, *w.y.shape))
     h_lambda = np.empty(w.size)
-    groups = ((~w.slide & ~w.stiff, _dp5, loop), (~w.slide & w.stiff, _ros3, loop),
-              (w.slide & ~w.rest, _dp5, _Field(loop.sliding_rate)),
-              (w.rest, _dp5, _Field(loop.resting_rate)))
+    if w.joint is not None:  # per-joint modes (engine.adaptive.joint_sliding)
+        groups = loop.groups(w, _dp5, _ros3)
+    else:
+        groups = ((~w.slide & ~w.stiff, _dp5, loop), (~w.slide & w.stiff, _ros3, loop),
+                  (w.slide & ~w.rest, _dp5, _Field(loop.sliding_rate)),
+                  (w.rest, _dp5, _Field(loop.resting_rate)))
     for mask, kernel, field in groups:
         sel = np.flatnonzero(mask)
         if sel.size:
@@ -217,7 +220,8 @@ def _advance(loop, w, out, opt):
         done |= code != ""
         acc &= code == ""
     if opt.sliding and acc.any():
-        _sliding_modes(loop, w, acc, after_reject, t_new, y_new, f_new, rtol, atol)
+        modes = _sliding_modes if w.joint is None else loop.sliding_modes
+        modes(loop, w, acc, after_reject, t_new, y_new, f_new, rtol, atol)
         out.sliding_steps[w.idx[acc & w.slide]] += 1
     if record is not None and acc.any():
         _record_step(loop, record, w, acc, h, t_new, y_new, q, opt.grid_dt, opt.n_grid)
@@ -382,7 +386,9 @@ def _record_step(loop, record, w, acc, h, t_new, y_new, q, grid_dt, n_grid):
     u = None if w.u is None else w.u[sel]
     obs = loop.observe(tg, ys, u)
     on = w.slide[sel]
-    if on.any():
+    if on.any() and w.joint is not None:
+        obs["u"] = loop.sliding_input(tg, ys, w.joint[:, sel], obs["u"])
+    elif on.any():
         # on the surface the input is the equivalent control (the switching's average)
         obs["u"] = np.where(on, loop.equivalent_input(tg, ys), obs["u"])
     if u is not None:
