@@ -30,7 +30,8 @@ with the plant's, ``z_{k+1} = z_k + dt/6 (dz_a + 2 dz_b + 2 dz_c + dz_d)``. A si
 an inner stage is a fault at that stage's time and state. The record
 holds ``z_k`` at every sample (``JointTrajectory.state[name]``, shape ``(K, N, n)``).
 
-Not yet (docs/multi_joint.md): the adaptive integrator, a nominal model apart from the plant.
+The adaptive integrator on n joints is :mod:`ffntsm_cli.engine.adaptive.joints`. Not yet
+(docs/multi_joint.md): a nominal model apart from the plant.
 """
 
 from __future__ import annotations
