@@ -4,7 +4,8 @@
 (:func:`~ffntsm_cli.config.joint_models.is_joint_experiment`) to :func:`execute_joint` and
 :func:`write_joint_outputs`: every controller runs with
 :func:`~ffntsm_cli.engine.joint_kernels.simulate_joints_compiled` (the compiled n-joint
-engine, the numpy one where no kernel can be built; each law per joint,
+engine, the numpy one where no kernel can be built; with ``integrator: adaptive``
+:func:`~ffntsm_cli.engine.adaptive.joints.simulate_joints_adaptive`; each law per joint,
 eq. (33) in vector form), its metrics come from :func:`~ffntsm_cli.model.joint_metrics.
 joint_metrics`, and the files from :mod:`ffntsm_cli.report.joint_report`.
 """
@@ -20,6 +21,7 @@ import numpy as np
 from ffntsm_cli.config import resolved_yaml
 from ffntsm_cli.config.joint_realism import is_realistic, run_arguments
 from ffntsm_cli.engine import compile_ahead
+from ffntsm_cli.engine.adaptive.joints import simulate_joints_adaptive
 from ffntsm_cli.engine.joint_kernels import kernel_need, simulate_joints_compiled
 from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 from ffntsm_cli.model import registry
@@ -126,7 +128,8 @@ def execute_joint(experiment, progress=None):
     x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
     realistic, options, kwargs = run_setup(experiment)
     trajs, failures, timings, rows = {}, {}, {}, []
-    needs = [] if realistic else [  # the numpy loop runs the realistic ones: no kernel
+    adaptive = options.method == "adaptive"
+    needs = [] if realistic or adaptive else [  # numpy loops for those: no kernel
         kernel_need(built.plant, vlaw, built.references, x0, options, built.disturbance)
         for vlaw in built.laws]
     with compile_ahead.ahead(needs):  # the missing kernels compiled in child processes
@@ -140,8 +143,9 @@ def execute_joint(experiment, progress=None):
                                                    options, built.disturbance, **kwargs)
                     tr.info = {"engine": "numpy", "engine_note": REALISTIC_NOTE}
                 else:
-                    tr = simulate_joints_compiled(built.plant, vlaw, built.references, x0,
-                                                  options, built.disturbance)
+                    run = simulate_joints_adaptive if adaptive else simulate_joints_compiled
+                    tr = run(built.plant, vlaw, built.references, x0, options,
+                             built.disturbance)
                 trajs[vlaw.label] = tr
                 rows.append(joint_row(experiment, vlaw, built.joints, tr))
             except SimulationError as exc:

@@ -32,9 +32,8 @@ holds ``z_k`` at every sample (``JointTrajectory.state[name]``, shape ``(K, N, n
 
 A nominal model (``model``, a plant of the same type with other parameters) gives the law its
 ``F^, B^`` while the plant integrates with its own ``F, B``. The sampled, delayed loop with an
-actuator and sensors is :mod:`ffntsm_cli.engine.joint_realistic`.
-
-Not yet (docs/multi_joint.md): the adaptive integrator.
+actuator and sensors is :mod:`ffntsm_cli.engine.joint_realistic`; the adaptive integrator on n
+joints is :mod:`ffntsm_cli.engine.adaptive.joints`.
 """
 
 from __future__ import annotations

@@ -96,7 +96,8 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
                    method, sliding and sample_dt is None and loop.can_slide)
     if grid is not None:
         opt.grid_dt, opt.n_grid = grid
-        opt.record = {name: np.full((opt.n_grid, n), np.nan) for name in SIGNALS}
+        opt.record = {name: np.full((opt.n_grid, n, *loop.record_tail), np.nan)
+                      for name in SIGNALS}
         opt.record["t"] = np.arange(opt.n_grid) * opt.grid_dt
     record = opt.record
     with np.errstate(all="ignore"):
@@ -108,7 +109,8 @@ def integrate(loop: ClosedLoop, y0, t_end: float, *, rtol: float = 1e-6, atol: f
                     rej=np.zeros(n, dtype=bool),
                     grid=np.zeros(n, dtype=np.int64), k=np.zeros(n, dtype=np.int64), u=u0,
                     slide=np.zeros(n, dtype=bool), rest=np.zeros(n, dtype=bool),
-                    score=np.zeros(n), sign=np.zeros(n))
+                    score=np.zeros((*loop.record_tail, n)), sign=np.zeros((*loop.record_tail, n)),
+                    joint=np.zeros((loop.n, n), dtype=np.int8) if loop.record_tail else None)
         # the initial state: a fault, an entry at t = 0, the first grid sample
         code = loop.fault(w.y, w.t)
         done = code != ""
