@@ -220,3 +220,17 @@ def test_a_task_keeps_only_the_coarse_grid(monkeypatch, tmp_path):
     e1 = env.coarse_e1(task, rows)
     assert calls == [(20, (ENVELOPE_POINTS + 1, 3))] and e1.shape == (3, ENVELOPE_POINTS + 1)
     assert np.isfinite(e1).all() and np.all(e1[:, 0] == 1.0)  # e1(0) = x1(0) - sin(0)
+
+
+def test_a_box_label_breaks_its_note_into_lines_that_fit_under_the_box():
+    """The box figure's tick labels: the note's parts on lines of at most TICK_WIDTH
+    characters (long ones ran into the next label), one line where they fit."""
+    from ffntsm_cli.app.robustness_figures import TICK_WIDTH, _note
+
+    s = {"values": np.zeros(16), "failed": 0, "invalid": 0, "missing": 16}
+    assert _note(s, "never in band") == "n = 16, 16 never in band"
+    assert _note(s, "never in band", width=TICK_WIDTH) == "n = 16\n16 never in band"
+    s = {"values": np.zeros(72), "failed": 428, "invalid": 3, "missing": 0}
+    assert _note(s, width=TICK_WIDTH) == "n = 72, 428 failed\n3 invalid"
+    for text in (_note(s, width=w) for w in (10, 20, 40)):
+        assert text.replace("\n", ", ") == "n = 72, 428 failed, 3 invalid"

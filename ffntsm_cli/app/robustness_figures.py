@@ -75,13 +75,25 @@ def ecdf(values: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
     return x, np.arange(1, x.size + 1) / max(samples, 1)
 
 
-def _note(s: dict, missing: str = "", n: int | None = None) -> str:
-    """``n = <plotted>, <k> failed, <j> invalid, <m> <missing>`` (the parts that are not 0)."""
+#: The longest line of a box's tick label: the note's parts go on the next line beyond it, so
+#: that neighbouring labels do not run into each other.
+TICK_WIDTH = 20
+
+
+def _note(s: dict, missing: str = "", n: int | None = None, width: int | None = None) -> str:
+    """``n = <plotted>, <k> failed, <j> invalid, <m> <missing>`` (the parts that are not 0),
+    on lines of at most ``width`` characters where a part fits (one line: no ``width``)."""
     parts = [f"n = {s['values'].size if n is None else n}"]
     parts += [f"{s[k]} {k}" for k in ("failed", "invalid") if s[k]]
     if s["missing"] and missing:
         parts.append(f"{s['missing']} {missing}")
-    return ", ".join(parts)
+    lines = [parts[0]]
+    for part in parts[1:]:
+        if width is not None and len(lines[-1]) + 2 + len(part) > width:
+            lines.append(part)
+        else:
+            lines[-1] += f", {part}"
+    return "\n".join(lines)
 
 
 def write_study_figures(tmp: Path, experiment, study) -> list[str]:
@@ -123,7 +135,7 @@ def write_study_figures(tmp: Path, experiment, study) -> list[str]:
                 panels = []
                 for metric, missing in (("convergence_time", "never in band"), ("tv", "")):
                     per = [spread(study.rows, lab, metric) for lab in labels]
-                    panels.append([(lab, s["values"], _note(s, missing))
+                    panels.append([(lab, s["values"], _note(s, missing, width=TICK_WIDTH))
                                    for lab, s in zip(labels, per, strict=True)])
                 fig = study_plots.box_figure(panels, units[2], dpi=output.dpi)
             elif kind == "cdf":
