@@ -403,6 +403,9 @@ def joint_experiment_model():
             problems = []
             sim = self.simulation
             problems += _adaptive_problems(self)
+            if self.model is not None and self.evidence is not None:  # as control, sensor...
+                problems.append((("model",), "does not combine with evidence: on n joints the "
+                                             "fixed-time evidence runs the exact model"))
             if sim.record_every != 1:
                 problems.append((("simulation", "record_every"), "the n-joint engine records "
                                  "every step: must be 1"))
