@@ -325,3 +325,34 @@ def test_estimator_per_joint_is_the_estimator_run_on_the_measured_positions():
     # the loop on estimated rates still tracks: |e1_j| below 0.02 rad after 1 s (0.008 here;
     # the estimate itself chatters by up to about L h = 0.1 rad/s, Levant's sampled accuracy)
     assert np.abs(tr.e1[1000:, 0, :]).max() < 0.02
+
+
+@pytest.mark.parametrize("steps", [1, 3])
+def test_a_failing_trajectory_leaves_the_others_of_its_batch_running(steps):
+    """With ``faults`` a batch runs on past a fault: the failed trajectory's error is the one
+    its run alone raises (same controller, time, state and reason), and every other
+    trajectory is its run alone (compared to 1e-12 relative: numpy's vectorised functions
+    need not round a batch's lanes as a lone value's). ``steps = 1`` without an actuator
+    takes the ideal loop (``simulate_joints``), ``steps = 3`` the realistic one."""
+    from ffntsm_cli.model.plants.quadrotor_attitude import QuadrotorAttitude
+
+    plant = QuadrotorAttitude(QuadrotorAttitude.Params())
+    vlaw = joint_controllers({"type": "proposed", "label": "p"}, plant.joints)
+    refs = [Reference("0")] * 3
+    x0 = np.array([[0.2, -0.1, 0.3, 0.0, 0.0, 0.0],
+                   [0.1, 1.5, 0.0, 0.0, 40.0, 0.0],  # pitch leaves |theta| < pi/2
+                   [-0.3, 0.2, 0.1, 0.5, 0.0, -0.2]])
+    o = opts(t_final=0.3, steps=steps)
+    kw = {} if steps == 1 else {"actuator": actuator_columns([{"limit": 0.5}] * 3, 3)}
+    faults: dict = {}
+    batch = simulate_joints_realistic(plant, vlaw, refs, x0, o, faults=faults, **kw)
+    assert list(faults) == [1]
+    with pytest.raises(JointSimulationError) as alone:
+        simulate_joints_realistic(plant, vlaw, refs, x0[1:2], o, **kw)
+    assert str(faults[1]) == str(alone.value) and "valid region" in str(alone.value)
+    for i in (0, 2):
+        one = simulate_joints_realistic(plant, vlaw, refs, x0[i:i + 1], o, **kw)
+        np.testing.assert_allclose(batch.q[:, i], one.q[:, 0], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(batch.u[:, i], one.u[:, 0], rtol=1e-12, atol=1e-12)
+    with pytest.raises(JointSimulationError, match=r"\(trajectory 1 of 3\)"):
+        simulate_joints_realistic(plant, vlaw, refs, x0, o, **kw)  # without faults: raised

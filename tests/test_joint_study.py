@@ -120,3 +120,19 @@ def test_ablation_conditions_and_robustness_md(tmp_path):
     (one,) = run_experiment(ideal, write=False).rows  # the ideal condition is the plain run
     assert float(rows[0]["median_tv"]) == pytest.approx(one["tv"], rel=1e-12)
     assert float(rows[1]["median_tv"]) != float(rows[0]["median_tv"])
+
+
+def test_the_files_do_not_depend_on_the_executor(tmp_path):
+    """Two controllers make two tasks, so ``process`` runs them on a pool of two workers;
+    each task validates the document again there (the same floating-point operations in
+    the same order: the files are equal byte for byte)."""
+    doc = copy.deepcopy(ARM)
+    doc["controllers"].append({"type": "polyakov", "label": "polyakov"})
+    doc["simulation"]["t_final"] = 0.3
+    local = run_experiment(copy.deepcopy(doc), out=tmp_path / "local", executor="local")
+    pool = run_experiment(copy.deepcopy(doc), out=tmp_path / "pool", executor="process",
+                          workers=2)
+    assert local.robustness.info["tasks"] == 2
+    assert (local.robustness.info["executor"], pool.robustness.info["workers"]) == ("local", 2)
+    for name in ("robustness.csv", "robustness_summary.csv"):
+        assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes()

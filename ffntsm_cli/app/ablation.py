@@ -161,7 +161,7 @@ def run_ablation(experiment, data: dict, executor="process", workers=None, sched
         The file's own Monte Carlo study, already run: reused for the condition that keeps
         every section when it has the same number of samples.
     run_condition : callable, optional
-        ``run_condition(experiment, kept, samples) -> Study``: how a condition runs (the
+        ``run_condition(experiment, kept, samples, doc) -> Study``: how a condition runs (the
         n-joint study, :mod:`ffntsm_cli.app.joint_ablation`); default the one-joint study on
         ``executor``.
 
@@ -188,7 +188,7 @@ def run_ablation(experiment, data: dict, executor="process", workers=None, sched
                 and study.samples == default):
             run = study
         elif run_condition is not None:
-            run = run_condition(exp_c, kept, default)
+            run = run_condition(exp_c, kept, default, doc)
         elif "uncertainty" in kept:
             planned = plan_study(exp_c, doc, chunk_size)
             planned.grid = None  # the ablation's tables need no envelope of e1

@@ -30,18 +30,21 @@ def _noisy(experiment) -> bool:
                                    for v in (sen.std.x1, sen.std.x2))
 
 
-def _condition(experiment, kept, samples):
-    """One condition's study (module docstring)."""
+def _condition(executor):
+    """``run_condition(experiment, kept, samples, doc)``: one condition's study (module
+    docstring) on ``executor``."""
     from ffntsm_cli.app.joint_robustness import run_joint_study
-    from ffntsm_cli.app.joint_runner import build_joint, run_setup
+    from ffntsm_cli.app.joint_runner import build_joint
 
-    _, options, kwargs = run_setup(experiment)
-    n = None if "uncertainty" in kept else (samples if _noisy(experiment) else 1)
-    return run_joint_study(experiment, build_joint(experiment), options, kwargs, samples=n,
-                           envelope=False)
+    def run(experiment, kept, samples, doc):
+        n = None if "uncertainty" in kept else (samples if _noisy(experiment) else 1)
+        return run_joint_study(experiment, build_joint(experiment), doc, executor, samples=n,
+                               envelope=False)
+
+    return run
 
 
-def run_joint_ablation(experiment, data: dict, study=None) -> Ablation:
+def run_joint_ablation(experiment, data: dict, executor, study=None) -> Ablation:
     """Run every condition of ``experiment.ablation`` (module docstring) with
     :func:`ffntsm_cli.app.ablation.run_ablation`, each condition an n-joint study.
 
@@ -51,6 +54,8 @@ def run_joint_ablation(experiment, data: dict, study=None) -> Ablation:
         With ``ablation:``.
     data : dict
         Its document (after ``--set``).
+    executor : Executor
+        Where the conditions' tasks run (an open one, left open).
     study : Study, optional
         The file's own study, reused for the condition that keeps every section when it has
         the same number of samples.
@@ -59,4 +64,4 @@ def run_joint_ablation(experiment, data: dict, study=None) -> Ablation:
     -------
     Ablation
     """
-    return run_ablation(experiment, data, study=study, run_condition=_condition)
+    return run_ablation(experiment, data, study=study, run_condition=_condition(executor))

@@ -15,8 +15,8 @@ The one-joint study (:mod:`ffntsm_cli.app.robustness`) on n joints, with its out
    plant (the parameter vectors of the chunk's plants side by side,
    :func:`stacked_plant`), while the controllers keep the nominal model (``model:``, else the
    plant as written). The sensor noise of sample ``k`` is that of trajectory ``k``. A chunk in
-   which a trajectory fails is run again one trajectory at a time, so that a failed row has
-   its own error and the others their metrics;
+   which a trajectory fails runs on without it (its row failed, with its own error, the one
+   a run of it alone raises; the others their metrics);
 3. the rows are those of ``metrics.csv`` (:func:`~ffntsm_cli.app.joint_runner.joint_row`),
    ``robustness.csv`` and ``robustness_summary.csv`` and the figures are written by the
    one-joint writer (:func:`~ffntsm_cli.app.robustness.write_study`): the summary and the
@@ -24,8 +24,10 @@ The one-joint study (:mod:`ffntsm_cli.app.robustness`) on n joints, with its out
    over the inputs, the largest ``|u_i|``), the envelope figure ``|e|(t)`` (the norm of
    ``metrics.norm``).
 
-Runs in the calling process (no executor), sample-ordered, so the files do not depend on the
-chunk size.
+The tasks (one controller, one chunk) run on the run's executor (a process pool by default,
+``--executor``/``--workers`` as for one joint, or Dask), each validating the document again in
+its worker; the rows are put back in sample order, so the files do not depend on the executor
+or on the order the tasks finish in.
 """
 
 from __future__ import annotations
@@ -38,10 +40,11 @@ import numpy as np
 from ffntsm_cli.app import robustness_envelope as env
 from ffntsm_cli.app.robustness import Study, _sample_plant
 from ffntsm_cli.app.robustness_summary import summarise
+from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.joint_uncertainty import joint_study_paths
+from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.uncertainty import draw_samples
 from ffntsm_cli.model import registry
-from ffntsm_cli.model.errors import SimulationError
 from ffntsm_cli.model.joint_metrics import error_norm
 
 #: Trajectories per batch (bounded memory: the record of a chunk is about
@@ -68,16 +71,29 @@ def _plant_of(experiment, fields: dict):
     return registry.create(registry.PLANTS, chosen), None
 
 
-def plan_joint_study(experiment, samples: int | None = None) -> tuple[Study, list, np.ndarray]:
-    """Draw the samples (module docstring, step 1); without ``uncertainty:``, ``samples``
-    runs of the file's plant and initial state (an ablation's condition with sensor noise:
-    each sample another realisation of the noise).
+def plan_joint_study(experiment, doc: dict, samples: int | None = None,
+                     envelope: bool = True) -> Study:
+    """Draw the samples and cut them into tasks (module docstring, step 1); without
+    ``uncertainty:``, ``samples`` runs of the file's plant and initial state (an ablation's
+    condition with sensor noise: each sample another realisation of the noise).
+
+    Parameters
+    ----------
+    experiment : JointExperiment
+        The validated config.
+    doc : dict
+        Its document (after ``--set``): what each task validates again in its worker.
+    samples : int, optional
+        Without ``uncertainty:``: the number of runs.
+    envelope : bool
+        Whether the tasks return ``|e|`` on the envelope's grid.
 
     Returns
     -------
-    (study, plants, x0) : tuple
-        The :class:`~ffntsm_cli.app.robustness.Study` (its ``tasks`` the valid samples'
-        indices), the valid samples' true plants and their initial states ``(M, 2n)``.
+    Study
+        Its ``tasks``: ``{"doc", "controller", "samples", "plants", "x0", "envelope"}`` for
+        :func:`run_joint_task`, one per controller and chunk of :data:`CHUNK` valid samples
+        (``plants``: each sample's drawn plant fields).
     """
     from ffntsm_cli.app.joint_runner import joint_columns
 
@@ -91,11 +107,11 @@ def plan_joint_study(experiment, samples: int | None = None) -> tuple[Study, lis
     names = list(values)
     n = len(experiment.joints)
     x0_file = [*experiment.initial_state.x1, *experiment.initial_state.x2]
-    good, plants, x0, invalid = [], [], [], {}
+    good, fields, x0, invalid = [], [], [], {}
     for k in range(samples):
         drawn = {p: values[p][k].item() for p in names}
-        plant, why = _plant_of(experiment, {p.split(".", 1)[1]: v for p, v in drawn.items()
-                                            if p.startswith("plant.")})
+        mine = {p.split(".", 1)[1]: v for p, v in drawn.items() if p.startswith("plant.")}
+        plant, why = _plant_of(experiment, mine)
         state = list(x0_file)
         for p, v in drawn.items():
             if p.startswith("initial_state."):
@@ -108,16 +124,19 @@ def plan_joint_study(experiment, samples: int | None = None) -> tuple[Study, lis
             invalid[k] = why
             continue
         good.append(k)
-        plants.append(plant)
+        fields.append(mine)
         x0.append(state)
     grid = None
-    if env.wants_envelope(experiment):
+    if envelope and env.wants_envelope(experiment):
         grid = env.grid_times(experiment.simulation.steps, experiment.simulation.dt,
                               env.grid_stride(experiment.simulation.steps))
-    study = Study(names, values, redraws, [good], invalid, samples,
-                  [c["label"] for c in experiment.controllers], experiment.metrics.effort,
-                  grid=grid, metric_columns=joint_columns(experiment.joints))
-    return study, plants, np.array(x0, dtype=float).reshape(len(good), 2 * n)
+    tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + CHUNK],
+              "plants": fields[lo:lo + CHUNK], "x0": x0[lo:lo + CHUNK],
+              "envelope": grid is not None}
+             for j in range(len(experiment.controllers)) for lo in range(0, len(good), CHUNK)]
+    return Study(names, values, redraws, tasks, invalid, samples,
+                 [c["label"] for c in experiment.controllers], experiment.metrics.effort,
+                 grid=grid, metric_columns=joint_columns(experiment.joints))
 
 
 class _One:
@@ -130,39 +149,58 @@ class _One:
 
 
 def _batch(experiment, built, vlaw, plants, x0, samples, options, kwargs):
-    """Rows and the coarse ``|e|`` of one chunk (a failing chunk: one trajectory at a time)."""
+    """Rows and the coarse ``|e|`` of one chunk, one batch: a trajectory that fails is a
+    failed row with its own error (the one a run of it alone raises), the others run on."""
     from ffntsm_cli.app.joint_runner import joint_row
     from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 
     stride = env.grid_stride(options.steps)
     m = experiment.metrics
-
-    def run(ps, states, tid):
-        tr = simulate_joints_realistic(stacked_plant(ps), vlaw, built.references, states,
-                                       options, built.disturbance, trajectories=tid, **kwargs)
-        K, N, n = tr.e1.shape
-        norm = error_norm(tr.e1.reshape(K * N, n), m.norm).reshape(K, N)[::stride]
-        rows = [joint_row(experiment, vlaw, built.joints, _One(tr, i)) for i in range(len(ps))]
-        return rows, norm.T
-
-    try:
-        return run(plants, x0, samples)
-    except SimulationError:
-        if len(plants) == 1:
-            raise
-    rows, coarse = [], []
-    for i, k in enumerate(samples):
-        try:
-            r, c = run(plants[i:i + 1], x0[i:i + 1], [k])
-        except SimulationError as exc:
-            r = [joint_row(experiment, vlaw, built.joints, error=exc)]
-            c = np.full((1, options.steps // stride + 1), np.nan)
-        rows += r
-        coarse.append(c)
-    return rows, np.concatenate(coarse)
+    faults: dict = {}
+    tr = simulate_joints_realistic(stacked_plant(plants), vlaw, built.references, x0, options,
+                                   built.disturbance, trajectories=samples, faults=faults,
+                                   **kwargs)
+    K, N, n = tr.e1.shape
+    with np.errstate(all="ignore"):
+        norm = error_norm(tr.e1.reshape(K * N, n), m.norm).reshape(K, N)[::stride].T.copy()
+    rows = []
+    for i in range(N):
+        if i in faults:
+            rows.append(joint_row(experiment, vlaw, built.joints, error=faults[i]))
+            norm[i] = np.nan
+        else:
+            rows.append(joint_row(experiment, vlaw, built.joints, _One(tr, i)))
+    return rows, norm
 
 
-def run_joint_study(experiment, built, options, kwargs, progress=None, samples=None,
+def run_joint_task(task: dict) -> tuple[list[dict], np.ndarray]:
+    """Run one task of :func:`plan_joint_study`: one controller on a chunk of samples.
+
+    Module-level and given plain data (the document, the samples' plant fields and initial
+    states), so that a process pool or a Dask worker can run it.
+
+    Returns
+    -------
+    (rows, coarse) : tuple
+        One metrics row per sample (the columns of the n-joint metrics.csv) and ``|e|`` of
+        each on the envelope's grid (NaN rows for a failed sample; an empty array without the
+        envelope).
+    """
+    from ffntsm_cli.app.joint_runner import build_joint, run_setup
+
+    experiment = validate_data(task["doc"], Source("robustness task", {}, {}))
+    built = build_joint(experiment)
+    _, options, kwargs = run_setup(experiment)
+    if kwargs.get("model") is None:  # the controllers keep the plant as written
+        kwargs = {**kwargs, "model": registry.create(registry.PLANTS, experiment.plant)}
+    plants = [_plant_of(experiment, f)[0] for f in task["plants"]]
+    x0 = np.array(task["x0"], dtype=float).reshape(len(plants), -1)
+    rows, coarse = _batch(experiment, built, built.laws[task["controller"]], plants, x0,
+                          task["samples"], options, kwargs)
+    return rows, coarse if task["envelope"] else np.empty((len(rows), 0))
+
+
+def run_joint_study(experiment, built, doc: dict, executor, progress=None, samples=None,
                     envelope: bool = True) -> Study:
     """Plan and run the study (module docstring, steps 1-2).
 
@@ -171,12 +209,13 @@ def run_joint_study(experiment, built, options, kwargs, progress=None, samples=N
     experiment : JointExperiment
         With ``uncertainty:``.
     built : JointBuilt
-        :func:`~ffntsm_cli.app.joint_runner.build_joint` of it.
-    options, kwargs
-        The nominal run's engine options and keyword arguments
-        (:func:`~ffntsm_cli.config.joint_realism.run_arguments`).
+        :func:`~ffntsm_cli.app.joint_runner.build_joint` of it (the rows of invalid samples).
+    doc : dict
+        Its document (after ``--set``).
+    executor : Executor
+        Where the tasks run (:mod:`ffntsm_cli.app.executors`; an open one, left open).
     progress : callable, optional
-        ``progress(label, fraction)`` per controller.
+        ``progress(samples_done, samples)``.
     samples : int, optional
         Without ``uncertainty:``: the runs of the file's plant (:func:`plan_joint_study`).
     envelope : bool
@@ -190,40 +229,41 @@ def run_joint_study(experiment, built, options, kwargs, progress=None, samples=N
     from ffntsm_cli.app.joint_runner import joint_row
 
     start = time.perf_counter()
-    if kwargs.get("model") is None:  # the controllers keep the plant as written
-        kwargs = {**kwargs, "model": registry.create(registry.PLANTS, experiment.plant)}
-    study, plants, x0 = plan_joint_study(experiment, samples)
-    if not envelope:
-        study.grid = None
-    good = study.tasks[0]
-    n = study.samples
-    results, e1 = {}, {}
-    for j, vlaw in enumerate(built.laws):
+    study = plan_joint_study(experiment, doc, samples, envelope)
+    n, laws = study.samples, built.laws
+    results = {}
+    for j, vlaw in enumerate(laws):
         for k, why in study.invalid.items():
             results[(k, j)] = {**dict.fromkeys(study.metric_columns, np.nan),
                                **joint_row(experiment, vlaw, built.joints, error=why),
                                "status": "invalid"}
-        coarse = np.full((n, options.steps // env.grid_stride(options.steps) + 1), np.nan)
-        for lo in range(0, len(good), CHUNK):
-            idx = good[lo:lo + CHUNK]
-            rows, c = _batch(experiment, built, vlaw, plants[lo:lo + CHUNK],
-                             x0[lo:lo + CHUNK], idx, options, kwargs)
-            for k, row, ck in zip(idx, rows, c, strict=True):
-                results[(k, j)] = row
-                coarse[k] = ck if row["status"] == "ok" else np.nan
-            if progress is not None:
-                progress(vlaw.label, min(1.0, (lo + CHUNK) / max(1, len(good))))
-        e1[vlaw.label] = coarse
+    width = 0 if study.grid is None else study.grid.size
+    e1 = [np.full((n, width), np.nan) for _ in laws]
+    remaining = {k: len(laws) for t in study.tasks for k in t["samples"]}
+    done = n - len(remaining)
+    if progress is not None:
+        progress(done, n)
+    for t, (rows, coarse) in executor.map_unordered(run_joint_task, study.tasks):
+        task = study.tasks[t]
+        for k, row, ck in zip(task["samples"], rows, coarse, strict=True):
+            results[(k, task["controller"])] = row
+            e1[task["controller"]][k] = ck if row["status"] == "ok" else np.nan
+            remaining[k] -= 1
+            done += remaining[k] == 0
+        if progress is not None:
+            progress(done, n)
     study.rows = [{"sample": k, **{p: study.values[p][k].item() for p in study.paths},
-                   **results[(k, j)]} for k in range(n) for j in range(len(built.laws))]
+                   **results[(k, j)]} for k in range(n) for j in range(len(laws))]
     study.summary = summarise(study.rows, study.labels, study.effort)
     if study.grid is not None:
-        study.envelope = {lab: env.quantiles(x) for lab, x in e1.items()}
+        study.envelope = {lab: env.quantiles(x) for lab, x in zip(study.labels, e1,
+                                                                   strict=True)}
     spec = experiment.uncertainty
     study.info = {"samples": n, "seed": spec and spec.seed,
                   "vary": dict(spec.vary) if spec else {},
                   "redraws": dict(study.redraws), "invalid": len(study.invalid),
                   "engine": "numpy (engine/joint_realistic.py)", "chunk": CHUNK,
+                  "tasks": len(study.tasks), **executor.describe(),
                   **({"envelope_times": int(study.grid.size)} if study.grid is not None
                      else {}),
                   "wall_time_s": round(time.perf_counter() - start, 3)}

@@ -225,7 +225,8 @@ def run_experiment(config, overrides=(), out=None, force: bool = False,
                           f"`ffntsm sweep {config}` (or remove the section to run the base "
                           "config once)")
     if is_joint_experiment(experiment):  # a plant of n > 1 joints (docs/multi_joint.md)
-        return _run_joint(experiment, config, overrides, out, force, progress, write, data)
+        return _run_joint(experiment, config, overrides, out, force, progress, write, data,
+                          (executor, workers, scheduler))
     run_dir = run_dir_for(experiment, out) if write else None
     if write:
         check_run_dir(run_dir, force)
@@ -283,6 +284,23 @@ def _studies(experiment, data, ex, chunk_size, progress, extra):
     return study, ablation
 
 
+def _joint_studies(experiment, built, data, ex, progress, extra):
+    """The n-joint Monte Carlo study (app/joint_robustness.py) and ablation
+    (app/joint_ablation.py) of ``experiment``, on one open executor."""
+    from ffntsm_cli.app.joint_ablation import run_joint_ablation
+    from ffntsm_cli.app.joint_robustness import run_joint_study
+
+    study = ablation = None
+    if experiment.uncertainty is not None:
+        bar = (lambda done, n: progress("Monte Carlo", done / n)) if progress else None
+        study = run_joint_study(experiment, built, data, ex, bar)
+        extra["robustness"] = study.info
+    if experiment.ablation is not None:
+        ablation = run_joint_ablation(experiment, data, ex, study)
+        extra["ablation"] = ablation.info
+    return study, ablation
+
+
 @contextlib.contextmanager
 def shared_executor(executor, workers, scheduler):
     """One executor for every task of a run (its workers start once), closed at the end and
@@ -302,8 +320,9 @@ def shared_executor(executor, workers, scheduler):
 
 
 def _run_joint(experiment, config, overrides, out, force, progress, write,
-               data=None) -> RunResult:
-    """:func:`run_experiment` of an n-joint experiment (:mod:`ffntsm_cli.app.joint_runner`)."""
+               data=None, where=("process", None, None)) -> RunResult:
+    """:func:`run_experiment` of an n-joint experiment (:mod:`ffntsm_cli.app.joint_runner`);
+    ``where``: ``(executor, workers, scheduler)`` of its study and ablation."""
     from ffntsm_cli.app.joint_runner import execute_joint, joint_engines, write_joint_outputs
 
     run_dir = run_dir_for(experiment, out) if write else None
@@ -318,20 +337,10 @@ def _run_joint(experiment, config, overrides, out, force, progress, write,
         begun = time.perf_counter()
         evidence = collect(experiment, built, progress)
         timings["evidence"] = round(time.perf_counter() - begun, 3)
-    study, extra = None, {"engines": joint_engines(trajs, failures)}
-    if experiment.uncertainty is not None:  # app/joint_robustness.py: the Monte Carlo study
-        from ffntsm_cli.app.joint_robustness import run_joint_study
-        from ffntsm_cli.app.joint_runner import run_setup
-
-        _, options, kwargs = run_setup(experiment)
-        study = run_joint_study(experiment, built, options, kwargs, progress)
-        extra["robustness"] = study.info
-    ablation = None
-    if experiment.ablation is not None:  # app/joint_ablation.py: the conditions
-        from ffntsm_cli.app.joint_ablation import run_joint_ablation
-
-        ablation = run_joint_ablation(experiment, data, study)
-        extra["ablation"] = ablation.info
+    study, ablation, extra = None, None, {"engines": joint_engines(trajs, failures)}
+    if experiment.uncertainty is not None or experiment.ablation is not None:
+        with shared_executor(*where) as ex:
+            study, ablation = _joint_studies(experiment, built, data, ex, progress, extra)
     if write:
         with staged_dir(run_dir, force) as tmp:
             write_joint_outputs(tmp, experiment, built, trajs, rows)

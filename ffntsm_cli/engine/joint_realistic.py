@@ -154,7 +154,7 @@ def actuator_columns(per_input, n: int) -> np.ndarray:
 def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
                               options: SimulationOptions, disturbance=None, *, model=None,
                               actuator=None, sensor: JointSensor | None = None,
-                              trajectories=None) -> JointTrajectory:
+                              trajectories=None, faults: dict | None = None) -> JointTrajectory:
     """Integrate the realistic n-joint closed loop (module docstring) from a batch of states.
 
     Parameters
@@ -173,6 +173,9 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
         Default none (the law sees the true state).
     trajectories : array_like of int, optional
         The trajectories' indices in the run (the noise's counter); default ``0..N-1``.
+    faults : dict, optional
+        Given, a fault does not stop the run: ``faults[i]`` gets trajectory ``i``'s first
+        fault and the others run on (:func:`~ffntsm_cli.engine.multi_joint.fault_handlers`).
 
     Returns
     -------
@@ -182,7 +185,7 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     Raises
     ------
     JointSimulationError
-        At the first fault (the checks of :func:`simulate_joints`).
+        At the first fault (the checks of :func:`simulate_joints`), without ``faults``.
     FfntsmError
         Options or shapes this loop does not take.
     """
@@ -191,7 +194,8 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     realistic = (options.control_steps != 1 or options.control_delay != 0
                  or actuator is not None or sensor is not None)
     if not realistic:
-        return simulate_joints(plant, vlaw, references, x0, options, disturbance, model)
+        return simulate_joints(plant, vlaw, references, x0, options, disturbance, model,
+                               faults)
     if options.control_update != "sampled":
         raise FfntsmError("control, actuator and sensor need control_update: sampled")
     n, x0, scheme = checked_call(plant, vlaw, references, x0, options)
@@ -214,7 +218,7 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     nz = vlaw.nz
     z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
     rec_z = np.full((K, N, n, nz), np.nan)
-    fail, check = fault_handlers(plant, vlaw.label, N)
+    fail, check = fault_handlers(plant, vlaw.label, N, faults)
 
     def fail_at(t, a, b, mask, why):
         fail(np.full(N, GAIN_VANISHED), t, a, b, mask, why)

@@ -164,7 +164,7 @@ def checked_call(plant, vlaw: VectorLaw, references, x0, options: SimulationOpti
 
 
 def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationOptions,
-                    disturbance=None, model=None) -> JointTrajectory:
+                    disturbance=None, model=None, faults: dict | None = None) -> JointTrajectory:
     """Integrate the n-joint closed loop from a batch of initial states.
 
     Parameters
@@ -188,6 +188,10 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
         The controller's nominal model (``model:``, a plant of the same type): the law gets
         its ``F^, B^`` (``u`` from ``B^ u = v``, a singular ``B^`` the controller's fault),
         the plant integrates with its own ``F, B``; default the plant itself.
+    faults : dict, optional
+        Given, a fault does not stop the run: ``faults[i]`` gets trajectory ``i``'s first
+        fault (the error a run of it alone raises) and the others run on
+        (:func:`fault_handlers`).
 
     Returns
     -------
@@ -196,7 +200,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     Raises
     ------
     JointSimulationError
-        At the first fault (module docstring).
+        At the first fault (module docstring), without ``faults``.
     FfntsmError
         Options or shapes this engine does not take.
     """
@@ -213,7 +217,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     nz = vlaw.nz
     z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
     rec_z = np.full((K, N, n, nz), np.nan)
-    fail, check = fault_handlers(plant, vlaw.label, N)
+    fail, check = fault_handlers(plant, vlaw.label, N, faults)
 
     def control(t, a, b, rk, drk, ddrk, zs):
         """``(F, B, u, s, dz)`` at ``(t, q, q', z)``; a singular ``B`` is a fault."""
@@ -289,25 +293,39 @@ def held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, u):
             y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
 
 
-def fault_handlers(plant, label: str, N: int):
+def fault_handlers(plant, label: str, N: int, faults: dict | None = None):
     """``(fail, check)`` of an n-joint run of ``N`` trajectories: ``fail(code, t, q, dq, mask,
     extra="")`` raises the :class:`JointSimulationError` of the first trajectory of ``mask``
     (its reason ``extra``, else that of its fault ``code``); ``check(t, q, dq, u)`` finds the
-    faults of :func:`_first_code` and fails at the first."""
+    faults of :func:`_first_code` and fails at the first.
+
+    With a dict ``faults`` nothing is raised: each trajectory's first fault is stored there
+    (``faults[i]``, the error a run of trajectory ``i`` alone raises) and its later ones are
+    ignored; the loop runs on, the failed trajectories' records being of no use (every
+    operation is per trajectory, so they do not touch the others)."""
     names = (*plant.joints, *(f"d{j}" for j in plant.joints))
+    dead = np.zeros(N, dtype=bool)
+
+    def error(code, t, a, b, i, extra, who=""):
+        reason = extra or fault_reason(code[i], plant.valid_region)
+        return JointSimulationError(label, t, dict(zip(names, (*a[i], *b[i]), strict=True)),
+                                    reason + who)
 
     def fail(code, t, a, b, mask, extra=""):
-        i = int(np.argmax(mask))
-        who = f" (trajectory {i} of {N})" if N > 1 else ""
-        reason = extra or fault_reason(code[i], plant.valid_region)
-        raise JointSimulationError(label, t, dict(zip(names, (*a[i], *b[i]), strict=True)),
-                                   reason + who)
+        if faults is None:
+            i = int(np.argmax(mask))
+            raise error(code, t, a, b, i, extra, f" (trajectory {i} of {N})" if N > 1 else "")
+        new = np.asarray(mask, dtype=bool) & ~dead
+        for i in np.flatnonzero(new):
+            faults[int(i)] = error(code, t, a, b, i, extra)
+        dead[new] = True
 
     def check(t, a, b, u):
         with np.errstate(all="ignore"):
             code = _first_code(a, b, u, plant.inside(a, b))
-        if np.any(code != OK):
-            fail(code, t, a, b, code != OK)
+        bad = (code != OK) & ~dead
+        if np.any(bad):
+            fail(code, t, a, b, bad)
 
     return fail, check
 
