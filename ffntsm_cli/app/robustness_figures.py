@@ -151,8 +151,11 @@ def write_study_figures(tmp: Path, experiment, study) -> list[str]:
                     continue
                 notes = {lab: _note(spread(study.rows, lab, "tv"), n=study.envelope[lab]["n"])
                          for lab in labels}
+                joints = getattr(experiment, "joints", None)  # n joints: the norm |e|
+                ylabel = (f"$|e|$ ({experiment.metrics.norm}, {units[0]})"
+                          if joints and len(joints) > 1 else None)
                 fig = study_plots.envelope_figure(study.grid, study.envelope, notes,
                                                   experiment.metrics.threshold, units[0],
-                                                  dpi=output.dpi)
+                                                  dpi=output.dpi, ylabel=ylabel)
             written += [f"figures/{n}" for n in save_for(fig, tmp / "figures", fname, output)]
     return written

@@ -37,10 +37,15 @@ class JointView:
         self.t, self.label, self.x1d = traj.t, traj.label, traj.qd[:, j]
         self._cols = {"x1": traj.q, "x2": traj.dq, "e1": traj.e1, "e2": traj.e2, "s": traj.s,
                       "u": traj.u}
+        #: The input the plant received, when the run recorded one (a control period, a
+        #: delay or an actuator): what the control figure shows (plots.control_signal).
+        self.u_applied = getattr(traj, "u_applied", None)
+        if self.u_applied is not None:
+            self._cols["u_applied"] = self.u_applied
         self._j = j
 
     def column(self, name: str, i: int = 0):
-        """The record of ``name`` (``x1, x2, e1, e2, s, u``) of this joint."""
+        """The record of ``name`` (``x1, x2, e1, e2, s, u``, ``u_applied``) of this joint."""
         return self._cols[name][:, i, self._j]
 
 
@@ -202,7 +207,8 @@ def panel_figure(kind, trajs, joints, units, dpi, names=("x1", "x2"), input_unit
             else:
                 plots.plot_control(ax, view, unit=input_units[j])
                 unit = f" ({input_units[j]})" if input_units[j] else ""
-                ax.set_ylabel(f"${inputs[j][0]}_{inputs[j][1:]}${unit}")
+                applied = "applied " if view.u_applied is not None else ""
+                ax.set_ylabel(f"{applied}${inputs[j][0]}_{inputs[j][1:]}${unit}")
             ax.set_title(f"{tr.label}: {joint if kind != 'control' else inputs[j]}",
                          y=1.0, pad=4.0)
     if handles:

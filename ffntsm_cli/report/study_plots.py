@@ -111,7 +111,7 @@ def plot_envelope(ax, t, p5, p50, p95, *, style: int = 0):
 
 
 def envelope_figure(t, envelopes: dict, notes: dict, threshold: float, unit: str, *,
-                    dpi: float):
+                    dpi: float, ylabel: str | None = None):
     """The envelope of ``|e1(t)|`` per controller, one panel each, log axis, with the band.
 
     Parameters
@@ -129,6 +129,9 @@ def envelope_figure(t, envelopes: dict, notes: dict, threshold: float, unit: str
         The unit of ``e1``.
     dpi : float
         The resolution it will be saved at.
+    ylabel : str, optional
+        The y axis' label; default ``$|e_1|$`` with ``unit`` (an n-joint study's envelope is
+        of the norm ``|e|``).
     """
     n = len(envelopes)
     cols = 1 if n == 1 else 2
@@ -152,7 +155,7 @@ def envelope_figure(t, envelopes: dict, notes: dict, threshold: float, unit: str
         note = notes.get(label, f"n = {env['n']}")
         ax.set_title(f"({PANEL[i]}) {label}: {note}", y=1.0, pad=4.0)
         ax.set_xlabel(TIME_LABEL)
-        ax.set_ylabel(f"$|e_1|${_unit(unit)}")
+        ax.set_ylabel(ylabel or f"$|e_1|${_unit(unit)}")
     for ax in axes[n:]:
         ax.set_visible(False)
     legend_above(fig, handles)
