@@ -1,5 +1,5 @@
 # Issue 13, the robustness study on n joints (docs/multi_joint.md, "The realistic loop" and
-# "uncertainty"); results/arm_robustness/ when committed.
+# "uncertainty"); its results are in results/arm_robustness/.
 #
 # The five controllers of configs/arm_compare.yaml (same gains, same reference, disturbance
 # and initial state) under every non-ideality at once, and the ablation (ideal; each alone;
