@@ -356,3 +356,94 @@ def test_a_failing_trajectory_leaves_the_others_of_its_batch_running(steps):
         np.testing.assert_allclose(batch.u[:, i], one.u[:, 0], rtol=1e-12, atol=1e-12)
     with pytest.raises(JointSimulationError, match=r"\(trajectory 1 of 3\)"):
         simulate_joints_realistic(plant, vlaw, refs, x0, o, **kw)  # without faults: raised
+
+
+def _noise_run(sensor, N=4000, samples=40, h=2e-3):
+    """``n`` of every sample of ``N`` trajectories at rest without quantization (the measured
+    state is then ``std n`` exactly): ``(samples, 2, N, n)``, and the poles."""
+    from ffntsm_cli.engine.joint_realistic import measure_joints
+
+    q = np.zeros((N, 2))
+    tid = np.arange(N)
+    poles, prev, out = sensor.poles(h), None, []
+    for m in range(samples):
+        qm, dqm, prev = measure_joints(sensor, tid, m, q, q, poles, prev)
+        assert np.array_equal(qm, sensor.std[:, 0] * prev[0])  # at rest: std n exactly
+        assert np.array_equal(dqm, sensor.std[:, 1] * prev[1])
+        out.append(prev)
+    return np.array(out), poles
+
+
+def test_band_limited_noise_per_channel_is_the_stationary_ou_sampling():
+    """``tau > 0`` on a channel: its noise keeps unit variance at every sample (stationary from
+    ``n_0 = w_0``) and its lag-1 correlation is the pole ``exp(-h/tau)``; a white channel
+    (``tau = 0``) has none. Over 4000 trajectories the estimates' standard errors are about
+    0.016 (variance) and 0.006 (correlation at a = 0.94); the bounds are 5 of them."""
+    tau = np.array([[1 / (2 * np.pi * 5.0), 0.0], [0.0, 1 / (2 * np.pi * 20.0)]])
+    sensor = JointSensor(np.ones((2, 2)), np.zeros((2, 2)), seed=11, tau=tau)
+    n, poles = _noise_run(sensor)
+    assert poles[0, 0] == pytest.approx(np.exp(-2e-3 * 2 * np.pi * 5.0), rel=1e-15)
+    for j, c in ((0, 0), (1, 1), (0, 1), (1, 0)):
+        x = n[:, c, :, j]  # (samples, N)
+        assert np.all(np.abs(x.var(axis=1) - 1.0) < 0.08), (j, c)
+        corr = np.mean(x[1:] * x[:-1]) / np.mean(x * x)
+        assert abs(corr - poles[j, c]) < 0.03, (j, c, corr, poles[j, c])
+
+
+def test_joint_0_band_limited_noise_is_the_one_joint_sensors():
+    """Joint 0's channels are the one-joint sensor's (0 and 1): with the same pole its noise
+    is that of :func:`ffntsm_cli.engine.realistic.measure`, the same operations in the same
+    order, so equal to the bit; white channels (``tau`` 0) stay the draws themselves."""
+    from ffntsm_cli.engine.realistic import measure, sensor_vector
+
+    tau = np.array([[0.01, 0.004], [0.0, 0.0]])
+    sensor = JointSensor(np.array([[1e-3, 1e-2], [1e-3, 1e-2]]), np.zeros((2, 2)), seed=3,
+                         tau=tau)
+    n, poles = _noise_run(sensor, N=5, samples=30)
+    sen = np.array(sensor_vector("gaussian", (1e-3, 1e-2), (0.0, 0.0), None, (0.01, 0.004)))
+    n1 = n2 = np.zeros(5)
+    for m in range(30):
+        _, _, n1, n2 = measure(sen, 3, np.arange(5), m, np.zeros(5), np.zeros(5), n1, n2,
+                               poles[0, 0], poles[0, 1])
+        assert np.array_equal(n[m, 0, :, 0], n1) and np.array_equal(n[m, 1, :, 0], n2)
+    white = JointSensor(sensor.std, sensor.quantization, seed=3)
+    assert white.poles(2e-3) is None
+    w, _ = _noise_run(white, N=5, samples=30)
+    assert np.array_equal(w[:, :, :, 1], n[:, :, :, 1])  # joint 1 is white in both
+
+
+def test_bandwidth_in_a_file_reaches_the_loop_and_white_resolves_as_before(tmp_path):
+    from ffntsm_cli.config import load_experiment
+    from ffntsm_cli.config.joint_realism import run_arguments
+
+    doc = {"name": "bw", "plant": {"type": "two_link_arm"}, "reference": ["0", "0"],
+           "initial_state": {"x1": [0.1, 0.0], "x2": [0.0, 0.0]},
+           "controllers": [{"type": "proposed", "label": "p"}],
+           "simulation": {"dt": 1e-3, "t_final": 0.1},
+           "control": {"period": 2e-3},
+           "sensor": {"std": {"x1": 1e-3}, "bandwidth": {"x1": [5, 0], "x2": 20}}}
+    exp, _ = load_experiment(doc)
+    _, kw = run_arguments(exp, lambda cfg: None)
+    f = np.array([[5.0, 20.0], [0.0, 20.0]])
+    np.testing.assert_allclose(kw["sensor"].tau, np.where(f > 0, 1 / (2 * np.pi * np.maximum(
+        f, 1e-300)), 0.0), rtol=1e-15)
+    assert "bandwidth" in exp.model_dump(mode="json")["sensor"]
+    del doc["sensor"]["bandwidth"]
+    exp, _ = load_experiment(doc)
+    assert "bandwidth" not in exp.model_dump(mode="json")["sensor"]
+
+
+def test_the_loop_measures_with_band_limited_noise():
+    """Through :func:`simulate_joints_realistic` (the noise is what the controller saw less
+    the true state): lag-1 correlation the pole on the band-limited channel, about 0 on the
+    white one (8 x 500 samples, standard error about 0.016)."""
+    tau = np.array([[1 / (2 * np.pi * 5.0), 0.0], [0.0, 0.0]])
+    sensor = JointSensor(STD, np.zeros((2, 2)), seed=7, tau=tau)
+    x0 = np.tile([0.5, -0.4, 0.0, 0.0], (8, 1))
+    tr = arm_run(opts(t_final=1.0, steps=2), sensor=sensor, x0=x0)
+    samples = np.arange(0, tr.t.size, 2)
+    pole = sensor.poles(2e-3)[0, 0]
+    for j, expected in ((0, pole), (1, 0.0)):
+        x = (tr.measured["q"] - tr.q)[samples, :, j] / STD[j, 0]
+        corr = np.mean(x[1:] * x[:-1]) / np.mean(x * x)
+        assert abs(corr - expected) < 0.08, (j, corr, expected)

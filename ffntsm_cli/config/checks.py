@@ -214,7 +214,7 @@ def _sensor_problems(experiment) -> list[tuple[tuple, str]]:
             for field in ("std", "quantization") if getattr(sensor, field).x2 != 0]
 
 
-def _bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
+def bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
     """A band-limited noise whose corner frequency is not below the Nyquist frequency of the
     control samples (the filter's pole would be ~0: the noise would be white)."""
     sensor, sim = experiment.sensor, experiment.simulation
@@ -226,8 +226,15 @@ def _bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
     return [(("sensor", "bandwidth", state), f"must be below the Nyquist frequency of the "
                                              f"control samples, {nyquist:g} Hz (period "
                                              f"{period:g} s), got {f:g}")
-            for state, f in zip(("x1", "x2"), sensor.bandwidth.pair(), strict=True)
+            for state, f in zip(("x1", "x2"), _corner_frequencies(sensor.bandwidth),
+                                strict=True)
             if f >= nyquist]
+
+
+def _corner_frequencies(bandwidth) -> tuple[float, float]:
+    """The corner frequency on ``x1`` and on ``x2``: of the one joint, or the largest over the
+    joints of an n-joint sensor (``JointPerState``)."""
+    return bandwidth.largest() if hasattr(bandwidth, "largest") else bandwidth.pair()
 
 
 def _estimator_problems(experiment) -> list[tuple[tuple, str]]:
@@ -299,7 +306,7 @@ CROSS_CHECKS = (
     (("controllers", "simulation"), _stateful_problems),
     (("control", "actuator", "sensor", "simulation", "evidence"), _control_problems),
     (("sensor", "plant"), _sensor_problems),
-    (("sensor", "control", "simulation"), _bandwidth_problems),
+    (("sensor", "control", "simulation"), bandwidth_problems),
     (("sensor", "control", "simulation"), _estimator_problems),
     (("uncertainty", "plant", "initial_state", "simulation", "cases", "parameters", "sensor"),
      _uncertainty_problems),

@@ -21,7 +21,12 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, model_serializer, model_validator
 
 from ffntsm_cli.config.ablation import AblationConfig, ablation_problems
-from ffntsm_cli.config.checks import _control_problems, _sampling_problems, label_problems
+from ffntsm_cli.config.checks import (
+    _control_problems,
+    _sampling_problems,
+    bandwidth_problems,
+    label_problems,
+)
 from ffntsm_cli.config.field_errors import FieldErrors, error_items
 from ffntsm_cli.config.joint_realism import (
     SECTIONS,
@@ -411,6 +416,7 @@ def joint_experiment_model():
                                  "every step: must be 1"))
             problems += _sampling_problems(self)  # metrics.sample_step and window, as n = 1
             problems += _control_problems(self)  # control, actuator, sensor: as n = 1
+            problems += bandwidth_problems(self)  # sensor.bandwidth below Nyquist, as n = 1
             problems += self._state_region()
             problems += joint_uncertainty_problems(self)
             problems += ablation_problems({n: getattr(self, n) for n in type(self).model_fields})

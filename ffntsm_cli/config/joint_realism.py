@@ -9,8 +9,9 @@ loop").
 * ``actuator``: the one-joint fields (``limit``, ``rate_limit``, ``lag``, ``dead_zone``), each a
   number (every input) or one per input (a list in joint order or a map by joint name), each
   entry checked by :class:`~ffntsm_cli.model.actuator.ActuatorParams`;
-* ``sensor``: ``noise`` (``gaussian`` or ``uniform``), ``std`` and ``quantization`` as
-  ``{x1: .., x2: ..}`` (positions and rates), each a number (every joint) or one per joint,
+* ``sensor``: ``noise`` (``gaussian`` or ``uniform``), ``std``, ``quantization`` and
+  ``bandwidth`` (Hz; 0: white) as ``{x1: .., x2: ..}`` (positions and rates), each a number
+  (every joint) or one per joint,
   the noise ``seed``, and ``measured``/``estimator`` as for one joint (one estimator for
   every joint's rate); the noise channel of joint ``j`` is ``2j`` for ``q_j`` and
   ``2j + 1`` for ``q'_j`` (:func:`ffntsm_cli.engine.joint_realistic.channel`).
@@ -25,7 +26,7 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_serializer, model_validator
 
 from ffntsm_cli.config.field_errors import FieldErrors
 from ffntsm_cli.config.sensor import estimator_entry, measured_check, noise_seed
@@ -36,8 +37,6 @@ from ffntsm_cli.model.params import Number, Strict
 #: The sections of this module, in the order of issue 13's steps.
 SECTIONS = ("model", "control", "actuator", "sensor")
 ACTUATOR_FIELDS = ("limit", "rate_limit", "lag", "dead_zone")
-#: Sensor fields of one joint that the n-joint loop does not take yet.
-SENSOR_NOT_YET = ("bandwidth",)
 
 
 def _message(err: dict) -> str:
@@ -118,9 +117,7 @@ def realism_problems(data: dict, joints, plant: str, per_joint) -> list:
     sensor = data.get("sensor")
     if isinstance(sensor, dict):
         sensor = dict(sensor)
-        problems += [(("sensor", k), "not supported for plants of n > 1 joints yet (white "
-                                     "noise only)") for k in SENSOR_NOT_YET if k in sensor]
-        for field in ("std", "quantization"):
+        for field in ("std", "quantization", "bandwidth"):
             value = sensor.get(field)
             if value is None:
                 continue
@@ -171,9 +168,15 @@ class JointPerState(Strict):
         cols = [np.broadcast_to(np.asarray(getattr(self, k), float), (n,)) for k in ("x1", "x2")]
         return np.stack(cols, axis=1).copy()
 
+    def largest(self) -> tuple[float, float]:
+        """The largest value over the joints on the positions and on the rates."""
+        return tuple(float(np.max(np.asarray(getattr(self, k), dtype=float)))
+                     for k in ("x1", "x2"))
+
 
 class JointSensorConfig(Strict):
-    """``sensor:`` of an n-joint file (module docstring): white noise; ``measured`` and
+    """``sensor:`` of an n-joint file (module docstring): white or band-limited noise
+    (``bandwidth``, below the control samples' Nyquist frequency); ``measured`` and
     ``estimator`` as for one joint (without ``x2`` in ``measured``, the estimator, one for
     every joint, gives each joint's rate from its measured position)."""
 
@@ -184,6 +187,20 @@ class JointSensorConfig(Strict):
     measured: list[Literal["x1", "x2"]] = Field(default_factory=lambda: ["x1", "x2"],
                                                 min_length=1, max_length=2)
     estimator: Any = None
+    bandwidth: JointPerState = Field(default_factory=JointPerState)
+
+    @model_serializer(mode="wrap")
+    def _without_white_bandwidth(self, handler):
+        data = handler(self)
+        if self.bandwidth.largest() == (0.0, 0.0):  # white noise resolves as before bandwidth
+            data.pop("bandwidth", None)
+        return data
+
+    def tau(self, n: int) -> np.ndarray:
+        """``(n, 2)``: each joint's time constants ``1/(2 pi f)`` (s) of the band-limited
+        noise on its position and rate, 0 where the noise is white."""
+        f = self.bandwidth.table(n)
+        return np.where(f > 0, 1.0 / (2.0 * np.pi * np.where(f > 0, f, 1.0)), 0.0)
 
     _estimator_entry = field_validator("estimator", mode="before")(classmethod(
         lambda cls, v: estimator_entry(v)))
@@ -230,7 +247,7 @@ def run_arguments(experiment, plant_factory) -> tuple[dict, dict]:
                   a.per_input(n), n),
               "sensor": None if sen is None else JointSensor(
                   sen.std.table(n), sen.quantization.table(n), sen.noise, sen.seed,
-                  sen.estimator_tuple())}
+                  sen.estimator_tuple(), sen.tau(n))}
     return changes, kwargs
 
 

@@ -56,7 +56,7 @@ from ffntsm_cli.engine.steps import GAIN_VANISHED
 from ffntsm_cli.model.actuator import actuator_start, actuator_vector
 from ffntsm_cli.model.controllers.vector import VectorLaw, vector_control
 from ffntsm_cli.model.errors import FfntsmError
-from ffntsm_cli.model.noise import quantize
+from ffntsm_cli.model.noise import lowpass_coefficient, lowpass_update, quantize
 
 __all__ = ["JointSensor", "actuator_columns", "channel", "estimate_joints", "measure_joints",
            "simulate_joints_realistic"]
@@ -69,13 +69,24 @@ class JointSensor:
     ``q_j`` then ``q'_j``; 0: exact) and the noise ``seed`` (``>= 0``). ``estimator``:
     ``(start, update, x2_index, p)`` of an estimator plugin
     (:mod:`ffntsm_cli.model.estimators.base`) that gives every joint's rate from its
-    measured position (:func:`estimate_joints`), or None: the rates are measured."""
+    measured position (:func:`estimate_joints`), or None: the rates are measured. ``tau``,
+    shape ``(n, 2)`` as ``std``, or None (white noise): the time constants (s) of the
+    band-limited noise, 0 for a white channel (:func:`measure_joints`)."""
 
     std: np.ndarray
     quantization: np.ndarray
     kind: str = "gaussian"
     seed: int = 0
     estimator: tuple | None = None
+    tau: np.ndarray | None = None
+
+    def poles(self, h: float) -> np.ndarray | None:
+        """The band-limited noise's poles ``a = exp(-h/tau)`` per joint and state at the
+        control period ``h`` (0: white; :func:`~ffntsm_cli.model.noise.lowpass_coefficient`),
+        or None when every channel is white."""
+        if self.tau is None or not np.any(np.asarray(self.tau) > 0):
+            return None
+        return lowpass_coefficient(h, np.asarray(self.tau, dtype=float))
 
 
 def channel(j: int, rate: bool) -> int:
@@ -83,9 +94,12 @@ def channel(j: int, rate: bool) -> int:
     return 2 * j + int(rate)
 
 
-def measure_joints(sensor: JointSensor, tid, m, q, dq):
-    """The measured state at sample ``m``: ``quantize(x + std w, step)`` per joint and state,
-    ``w`` the unit-variance draw ``(seed, tid, m, channel)`` (:func:`channel`).
+def measure_joints(sensor: JointSensor, tid, m, q, dq, poles=None, prev=None):
+    """The measured state at sample ``m``: ``quantize(x + std n, step)`` per joint and state,
+    ``n`` the unit-variance draw ``w = (seed, tid, m, channel)`` (:func:`channel`), or on a
+    band-limited channel (pole ``a > 0``) ``n_m = a n_{m-1} + sqrt(1 - a^2) w_m``, started
+    stationary at ``n_0 = w_0`` (:func:`~ffntsm_cli.model.noise.lowpass_update`, the
+    one-joint :func:`ffntsm_cli.engine.realistic.measure` per channel).
 
     Parameters
     ----------
@@ -96,20 +110,28 @@ def measure_joints(sensor: JointSensor, tid, m, q, dq):
         The sample's number.
     q, dq : ndarray, shape (N, n)
         The true state.
+    poles : ndarray, shape (n, 2), optional
+        :meth:`JointSensor.poles` (None: white noise).
+    prev : ndarray, shape (2, N, n), optional
+        The noise ``n`` of sample ``m - 1`` (the last item this function returned).
 
     Returns
     -------
-    (qm, dqm) : ndarray, shape (N, n)
+    (qm, dqm, noise) : tuple
+        The measured state ``(N, n)`` each, and this sample's noise ``(2, N, n)``.
     """
     kind = UNIFORM if sensor.kind == "uniform" else 1.0
-    out = []
+    out, noise = [], np.empty((2, *q.shape))
     for c, x in enumerate((q, dq)):
         y = np.empty_like(x)
         for j in range(x.shape[1]):
             w = draw(kind, sensor.seed, tid, m, channel(j, bool(c)))
+            if poles is not None and m > 0 and poles[j, c] > 0.0:
+                w = lowpass_update(prev[c, :, j], w, poles[j, c])
+            noise[c, :, j] = w
             y[:, j] = quantize(x[:, j] + sensor.std[j, c] * w, sensor.quantization[j, c])
         out.append(y)
-    return out[0], out[1]
+    return out[0], out[1], noise
 
 
 def estimate_joints(estimator, m, qm, d, h):
@@ -228,7 +250,8 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     ym1, ym2 = y1, y2
     astate = actuator_start(zeros)
     line = delay_line(delay, N * n).reshape(delay + 1, N, n)
-    m, next_ctl, est = 0, 0, None
+    m, next_ctl, est, noise = 0, 0, None, None
+    poles = None if sensor is None else sensor.poles(h)
     check(0.0, y1, y2, zeros)
     with np.errstate(all="ignore"):
         for k in range(steps + 1):
@@ -236,8 +259,10 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
             if k != next_ctl:
                 F, B = plant.drift_gain(y1, y2)  # between samples: u, s, dz, ua held
             else:
-                ym1, ym2 = (y1, y2) if sensor is None else measure_joints(sensor, tid, m, y1,
-                                                                          y2)
+                if sensor is None:
+                    ym1, ym2 = y1, y2
+                else:
+                    ym1, ym2, noise = measure_joints(sensor, tid, m, y1, y2, poles, noise)
                 if sensor is not None and sensor.estimator is not None:
                     est, ym2 = estimate_joints(sensor.estimator, m, ym1, est, h)
                 F, B = plant.drift_gain(y1, y2)

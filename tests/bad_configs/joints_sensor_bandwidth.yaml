@@ -6,5 +6,5 @@ controllers:
   - type: proposed
     label: proposed
 simulation: {dt: 0.001, t_final: 1}
-sensor: {std: {x1: 1.0e-3}, bandwidth: {x1: 10}}
-# expect: error: tests/bad_configs/joints_sensor_bandwidth.yaml:9:40 sensor.bandwidth: not supported for plants of n > 1 joints yet (white noise only)
+sensor: {std: {x1: 1.0e-3}, bandwidth: {x1: [10, 600]}}
+# expect: error: tests/bad_configs/joints_sensor_bandwidth.yaml:9:45 sensor.bandwidth.x1: must be below the Nyquist frequency of the control samples, 500 Hz (period 0.001 s), got 600
