@@ -17,14 +17,12 @@
 # gains stay moderate, hence r <= 3 (rad, rad/s) here, not the 1e6 of the one-joint evidence
 # (configs/fixed_time_evidence.yaml, adaptive).
 #
-# n = 1000 states here (the committed results: 82 s at a load average of 8 on 2 cores); the
-# issue's 10^4 with
-#   ffntsm run configs/arm_evidence.yaml --set evidence.n=10000 --out /tmp/arm_evidence_1e4
-# (ten times the work: 1007 s at a load average of 8-10; README, issue 13).
+# n = 10^4 states, as issue 13 asks (the committed results; the run's time is in the README);
+# --set evidence.n=1000 gives a tenth of the work for a quick look.
 name: arm_evidence
 description: >
   Two-link arm (uniform rods, 1 kg and 1 m each, g = 9.8) regulated to q = 0 under
-  d = (0.5 sin 2t, 0.5 cos 2t) from 1000 initial states with |x0| in [0.01, 3]: the worst
+  d = (0.5 sin 2t, 0.5 cos 2t) from 10^4 initial states with |x0| in [0.01, 3]: the worst
   settling time of every controller against its overall bound (fixed-step RK4, dt = 1 ms).
 plant: {type: two_link_arm, form: rigid_links, m1: 1.0, m2: 1.0, l1: 1.0, l2: 1.0, g: 9.8}
 reference: ["0", "0"]
@@ -92,7 +90,7 @@ simulation:
   t_final: 10
   control_update: sampled
 evidence:
-  n: 1000
+  n: 10000
   r_min: 0.01
   r_max: 3.0
   seed: 0

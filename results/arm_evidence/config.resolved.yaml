@@ -1,6 +1,6 @@
 name: arm_evidence
 description: 'Two-link arm (uniform rods, 1 kg and 1 m each, g = 9.8) regulated to
-  q = 0 under d = (0.5 sin 2t, 0.5 cos 2t) from 1000 initial states with |x0| in [0.01,
+  q = 0 under d = (0.5 sin 2t, 0.5 cos 2t) from 10^4 initial states with |x0| in [0.01,
   3]: the worst settling time of every controller against its overall bound (fixed-step
   RK4, dt = 1 ms).
 
@@ -107,7 +107,7 @@ output:
   format: null
   timeseries: true
 evidence:
-  n: 1000
+  n: 10000
   r_min: 0.01
   r_max: 3.0
   seed: 0
