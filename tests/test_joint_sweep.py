@@ -237,3 +237,34 @@ def test_index_paths_reach_a_document_written_by_joint_name(tmp_path):
     sp = plan_sweep(cfg, over=["initial_state.x1.1=[0.1, 0.2]", "controllers.0.alpha1.1=[3]"])
     assert [g.x0 for g in sp.groups] == [[(1.0, 0.1, 0.5, 0.0), (1.0, 0.2, 0.5, 0.0)]]
     assert sp.groups[0].experiment.controllers[0]["alpha1"] == [1.0, 3.0]
+
+
+def test_a_sweep_under_real_conditions_is_the_run_of_each_point(tmp_path):
+    """A file with the realistic sections (a model 20 % off, a sampled and delayed control,
+    sensor noise, a saturating actuator): each row is ``ffntsm run --set`` of its point, to
+    1e-12 relative (the numpy n-joint loop: a batch's lanes need not round as a lone run).
+    The two initial states of one gain share a batch, each with trajectory 0's noise, as in
+    its own run; the gain changes the rows."""
+    import copy
+
+    doc = copy.deepcopy(ARM)
+    doc["controllers"] = doc["controllers"][:1]
+    doc["simulation"]["t_final"] = 1.0
+    doc["model"] = {**doc["plant"], "m2": 1.2}
+    doc["control"] = {"period": 0.002, "delay": 1}
+    doc["sensor"] = {"std": {"x1": 1e-3, "x2": 1e-2}, "seed": 9}
+    doc["actuator"] = {"limit": [40, 15]}
+    cfg = tmp_path / "real.yaml"
+    cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    over = ["controllers.0.k=[2, 3]", "initial_state.x1.0=[1.0, 0.6]"]
+    sp = plan_sweep(cfg, over=over)
+    assert len(sp.points) == 4 and len(sp.groups) == 2  # one batch of two states per gain
+    res = run_sweep(cfg, over=over, out=tmp_path / "sweep", executor="local")
+    rows = _csv(res.run_dir / "sweep.csv")
+    assert res.ok and len(rows) == 4
+    for k, (gain, q1) in enumerate([(2, 1.0), (2, 0.6), (3, 1.0), (3, 0.6)]):
+        run = run_experiment(cfg, [f"controllers.0.k={gain}", f"initial_state.x1.0={q1}"],
+                             write=False)
+        (got,) = [r for r in rows if int(r["point"]) == k]
+        _same(got, {c: v for c, v in run.rows[0].items() if c in got})
+    assert len({r["tv"] for r in rows}) == 4

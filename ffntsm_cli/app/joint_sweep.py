@@ -19,9 +19,16 @@ per controller); this module holds what differs on n joints:
 The rows equal those of separate runs: the compiled engine runs one trajectory per call of its
 loop whatever the batch, the engine is chosen as a single run would choose it, and each
 trajectory's record is copied to the layout of a run of one before its metrics are taken.
-On n joints the law knows the plant exactly (there is no nominal ``model:`` yet), so a sweep
-over ``plant.*`` changes the plant and the model the controllers use together, as
-``ffntsm run --set plant.FIELD=VALUE`` does.
+Without ``model:`` the law knows the plant exactly, so a sweep over ``plant.*`` changes the
+plant and the model the controllers use together, as ``ffntsm run --set plant.FIELD=VALUE``
+does; with ``model:`` the controllers keep it.
+
+A file with the realistic loop's sections (``model``, ``control``, ``actuator``, ``sensor``)
+runs its batches on the numpy n-joint loop, as ``ffntsm run`` does
+(:func:`~ffntsm_cli.engine.joint_realistic.simulate_joints_realistic`), every trajectory with
+the noise of trajectory 0 (that of ``ffntsm run`` of its point) and a failing one leaving the
+others of its batch running. Those rows equal the separate runs' to about 1e-12 relative, not
+to the bit: numpy's vectorised functions need not round a batch's lanes as a lone value.
 """
 
 from __future__ import annotations
@@ -36,6 +43,7 @@ from ffntsm_cli.app.batches import RECORD_BYTES
 from ffntsm_cli.app.joint_runner import build_joint, joint_row
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.joint_models import SCALAR_FIELDS, joint_plant_class, joint_state
+from ffntsm_cli.config.joint_realism import is_realistic
 from ffntsm_cli.config.loader import Source
 from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.engine.simulate import KERNEL_MIN_WORK
@@ -212,6 +220,8 @@ def batch_rows(experiment, built, vlaw, x0) -> list[dict]:
     metrics.
     """
     x0 = np.asarray(x0, dtype=float).reshape(len(x0), -1)
+    if is_realistic(experiment):
+        return _realistic_rows(experiment, built, vlaw, x0)
     options = batch_options(experiment)
     per = RECORD_COLUMNS * len(built.joints) * (options.steps + 1) * 8
     size = max(1, RECORD_BYTES // per)
@@ -233,6 +243,26 @@ def batch_rows(experiment, built, vlaw, x0) -> list[dict]:
                     rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
             continue
         rows += [joint_row(experiment, vlaw, built.joints, _One(tr, i))
+                 for i in range(len(chunk))]
+    return rows
+
+
+def _realistic_rows(experiment, built, vlaw, x0) -> list[dict]:
+    """:func:`batch_rows` of a file with the realistic loop's sections (module docstring)."""
+    from ffntsm_cli.app.joint_runner import run_setup
+    from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
+
+    _, options, kwargs = run_setup(experiment)
+    per = (RECORD_COLUMNS + 4) * len(built.joints) * (options.steps + 1) * 8
+    size = max(1, RECORD_BYTES // per)
+    rows = []
+    for lo in range(0, len(x0), size):
+        chunk, faults = x0[lo:lo + size], {}
+        tr = simulate_joints_realistic(built.plant, vlaw, built.references, chunk, options,
+                                       built.disturbance, trajectories=np.zeros(len(chunk), int),
+                                       faults=faults, **kwargs)
+        rows += [joint_row(experiment, vlaw, built.joints, error=faults[i]) if i in faults
+                 else joint_row(experiment, vlaw, built.joints, _One(tr, i))
                  for i in range(len(chunk))]
     return rows
 

@@ -61,7 +61,6 @@ from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.models import SweepConfig
 from ffntsm_cli.config.sweep_grammar import Axis, axes_of, expand
 from ffntsm_cli.model import registry
-from ffntsm_cli.model.errors import ConfigError
 from ffntsm_cli.report.manifest import write_manifest
 from ffntsm_cli.report.tables import write_csv
 
@@ -237,13 +236,6 @@ def plan_sweep(config, overrides=(), over=(), *, mode=None, samples=None, seed=N
     """
     experiment, data, spec = load_sweep(config, overrides, over, mode=mode, samples=samples,
                                         seed=seed, metric=metric, plot=plot)
-    if is_joint_experiment(experiment):
-        from ffntsm_cli.config.joint_realism import SECTIONS
-
-        for name in SECTIONS:
-            if getattr(experiment, name) is not None:
-                raise ConfigError(f"{config}: {name}: ffntsm sweep of a plant of n > 1 joints "
-                                  f"does not take it yet (ffntsm run does)")
     if spec.mode == "random" and spec.seed is None:
         spec = spec.model_copy(update={"seed": secrets.randbelow(2**32)})
     run_dir = sweep_dir_for(experiment, out)
