@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import dataclasses
 
 import numpy as np
 import pytest
@@ -136,3 +137,38 @@ def test_the_files_do_not_depend_on_the_executor(tmp_path):
     assert (local.robustness.info["executor"], pool.robustness.info["workers"]) == ("local", 2)
     for name in ("robustness.csv", "robustness_summary.csv"):
         assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes()
+
+
+def test_a_study_of_the_sensor_seed_gives_each_sample_its_drawn_seed(tmp_path):
+    """``uncertainty.vary: {sensor.seed: ...}`` on n joints: whole-number draws, and sample
+    k's row is the n-joint loop of that sample with its drawn seed as trajectory k (its noise
+    the draw ``(seed_k, k, m, channel)``); another trajectory index gives other noise."""
+    from ffntsm_cli.app.joint_robustness import _One
+    from ffntsm_cli.app.joint_runner import build_joint, joint_row, run_setup
+
+    doc = copy.deepcopy(ARM)
+    doc["sensor"] = {"std": {"x1": 1e-3, "x2": 1e-2}, "seed": 4}
+    doc["uncertainty"] = {"samples": 3, "seed": 8, "figures": {},
+                          "vary": {"sensor.seed": "uniform(0, 1000000)"}}
+    run_experiment(copy.deepcopy(doc), out=tmp_path / "run", executor="local")
+    rows = _csv(tmp_path / "run" / "robustness.csv")
+    seeds = [r["sensor.seed"] for r in rows]
+    assert all(s == str(int(float(s))) for s in seeds) and len(set(seeds)) == 3
+    del doc["uncertainty"]
+    exp, _ = load_experiment(doc)
+    built = build_joint(exp)
+    _, options, kwargs = run_setup(exp)
+
+    def row(seed, k):
+        sensor = dataclasses.replace(kwargs["sensor"], seed=int(seed))
+        tr = simulate_joints_realistic(built.plant, built.laws[0], built.references,
+                                       np.array([[1.0, -0.5, 0.5, 0.0]]), options,
+                                       built.disturbance, trajectories=[k],
+                                       **{**kwargs, "sensor": sensor})
+        return joint_row(exp, built.laws[0], built.joints, _One(tr, 0))
+
+    for k in range(3):
+        want = row(float(seeds[k]), k)
+        for key in ("tv", "iae", "max_abs_u", "tv_u2"):
+            assert float(rows[k][key]) == pytest.approx(want[key], rel=1e-12), (k, key)
+    assert float(rows[1]["tv"]) != pytest.approx(row(float(seeds[1]), 2)["tv"], rel=1e-9)

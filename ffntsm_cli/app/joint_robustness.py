@@ -33,6 +33,7 @@ or on the order the tasks finish in.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 
 import numpy as np
@@ -44,6 +45,7 @@ from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.joint_uncertainty import joint_study_paths
 from ffntsm_cli.config.loader import Source
 from ffntsm_cli.config.uncertainty import draw_samples
+from ffntsm_cli.config.uncertainty_paths import SENSOR_SEED
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.joint_metrics import error_norm
 
@@ -91,9 +93,10 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
     Returns
     -------
     Study
-        Its ``tasks``: ``{"doc", "controller", "samples", "plants", "x0", "envelope"}`` for
-        :func:`run_joint_task`, one per controller and chunk of :data:`CHUNK` valid samples
-        (``plants``: each sample's drawn plant fields).
+        Its ``tasks``: ``{"doc", "controller", "samples", "plants", "x0", "seeds",
+        "envelope"}`` for :func:`run_joint_task`, one per controller and chunk of
+        :data:`CHUNK` valid samples (``plants``: each sample's drawn plant fields; ``seeds``:
+        each sample's drawn noise seed, or None when the study does not draw it).
     """
     from ffntsm_cli.app.joint_runner import joint_columns
 
@@ -107,7 +110,7 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
     names = list(values)
     n = len(experiment.joints)
     x0_file = [*experiment.initial_state.x1, *experiment.initial_state.x2]
-    good, fields, x0, invalid = [], [], [], {}
+    good, fields, x0, invalid, seeds = [], [], [], {}, []
     for k in range(samples):
         drawn = {p: values[p][k].item() for p in names}
         mine = {p.split(".", 1)[1]: v for p, v in drawn.items() if p.startswith("plant.")}
@@ -126,12 +129,14 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
         good.append(k)
         fields.append(mine)
         x0.append(state)
+        seeds.append(int(drawn[SENSOR_SEED]) if SENSOR_SEED in drawn else None)
     grid = None
     if envelope and env.wants_envelope(experiment):
         grid = env.grid_times(experiment.simulation.steps, experiment.simulation.dt,
                               env.grid_stride(experiment.simulation.steps))
     tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + CHUNK],
               "plants": fields[lo:lo + CHUNK], "x0": x0[lo:lo + CHUNK],
+              "seeds": seeds[lo:lo + CHUNK] if SENSOR_SEED in values else None,
               "envelope": grid is not None}
              for j in range(len(experiment.controllers)) for lo in range(0, len(good), CHUNK)]
     return Study(names, values, redraws, tasks, invalid, samples,
@@ -193,6 +198,9 @@ def run_joint_task(task: dict) -> tuple[list[dict], np.ndarray]:
     _, options, kwargs = run_setup(experiment)
     if kwargs.get("model") is None:  # the controllers keep the plant as written
         kwargs = {**kwargs, "model": registry.create(registry.PLANTS, experiment.plant)}
+    if task.get("seeds") is not None:  # each sample's drawn noise seed
+        kwargs["sensor"] = dataclasses.replace(kwargs["sensor"],
+                                               seed=np.array(task["seeds"], dtype=np.int64))
     plants = [_plant_of(experiment, f)[0] for f in task["plants"]]
     x0 = np.array(task["x0"], dtype=float).reshape(len(plants), -1)
     rows, coarse = _batch(experiment, built, built.laws[task["controller"]], plants, x0,

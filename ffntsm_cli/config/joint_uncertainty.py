@@ -9,14 +9,16 @@ The section is the one-joint :class:`~ffntsm_cli.config.uncertainty.UncertaintyC
 - ``initial_state.x1.<i>``, ``initial_state.x2.<i>``: joint ``i``'s position or rate at
   ``t = 0`` (``i`` from 0; a sample outside the valid region is an ``invalid`` row).
 
-``parameters.*`` and ``sensor.seed`` of one joint are not there yet (n-joint files have no
-``parameters:``; the sensor's noise differs per sample anyway, its counter holding the
-sample's index).
+- ``sensor.seed`` (with a ``sensor:`` section): the noise's seed, whole numbers
+  ``0 <= seed < 2^63``; sample ``k`` has the noise of trajectory ``k`` under its drawn seed
+  (without it, under the file's seed).
+
+``parameters.*`` of one joint is not there (n-joint files have no ``parameters:``).
 """
 
 from __future__ import annotations
 
-from ffntsm_cli.config.uncertainty_paths import plant_paths
+from ffntsm_cli.config.uncertainty_paths import SENSOR_SEED, plant_paths
 
 
 def joint_study_paths(experiment) -> dict[str, tuple]:
@@ -27,6 +29,9 @@ def joint_study_paths(experiment) -> dict[str, tuple]:
     for key in ("x1", "x2"):
         for i, value in enumerate(getattr(experiment.initial_state, key)):
             out[f"initial_state.{key}.{i}"] = (ValidRange(), float(value))
+    if experiment.sensor is not None:
+        out[SENSOR_SEED] = (ValidRange(0, 2.0**63, lo_open=False, integer=True,
+                                       source="a noise seed"), float(experiment.sensor.seed))
     return out
 
 
@@ -41,7 +46,8 @@ def joint_uncertainty_problems(experiment) -> list[tuple[tuple, str]]:
         return []
     paths = joint_study_paths(experiment)
     problems = [(("uncertainty", *p), m + " (an n-joint study can vary plant.<field>, "
-                                          "initial_state.x1.<i> and initial_state.x2.<i>)")
+                                          "initial_state.x1.<i>, initial_state.x2.<i> and, with a "
+                                          "sensor, sensor.seed)")
                 for p, m in unknown_paths(spec, paths)]
     known = {k: v for k, v in spec.vary.items() if k.strip() in paths}
     if known:

@@ -66,8 +66,9 @@ __all__ = ["JointSensor", "actuator_columns", "channel", "estimate_joints", "mea
 class JointSensor:
     """The sensor of an n-joint loop: ``kind`` (``"gaussian"`` or ``"uniform"``, unit
     variance either way), ``std`` and ``quantization`` of shape ``(n, 2)`` (row ``j``:
-    ``q_j`` then ``q'_j``; 0: exact) and the noise ``seed`` (``>= 0``). ``estimator``:
-    ``(start, update, x2_index, p)`` of an estimator plugin
+    ``q_j`` then ``q'_j``; 0: exact) and the noise ``seed`` (``>= 0``; or one per
+    trajectory, shape ``(N,)``, when a study draws it). ``estimator``: ``(start, update,
+    x2_index, p)`` of an estimator plugin
     (:mod:`ffntsm_cli.model.estimators.base`) that gives every joint's rate from its
     measured position (:func:`estimate_joints`), or None: the rates are measured. ``tau``,
     shape ``(n, 2)`` as ``std``, or None (white noise): the time constants (s) of the
