@@ -67,6 +67,22 @@ def no_process_left_behind():
             f"  {pid}: {cmd[:200]}" for pid, cmd in sorted(left.items())), pytrace=False)
 
 
+def pytest_configure(config):
+    """Give the suite the default SIGINT even when it was started with SIGINT ignored.
+
+    A shell without job control starts a background command (``cmd &`` in a script, a CI
+    step run that way) with SIGINT ignored, and ffntsm leaves an ignored SIGINT ignored, as
+    POSIX asks of a program (``app/interrupts.py``): the tests that send Ctrl-C to a run, a
+    sweep or a cluster would then see it ignored and fail, though nothing in ffntsm is wrong.
+    Setting a handler here (in the controller and in each xdist worker) means every process
+    the suite starts begins with the default action again (``exec`` keeps only an ignored
+    disposition), as in a terminal."""
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_sessionfinish(session, exitstatus):
     """Every fixture is torn down: no descendant but multiprocessing's resource tracker may
