@@ -287,7 +287,8 @@ def _vectorised(fn):
         shape = np.broadcast(*[np.asarray(a) for a in args]).shape
         return np.broadcast_to(np.asarray(out, dtype=float), shape).astype(float)
 
-    return evaluate
+    evaluate.raw = fn  # the function itself: a caller that writes its value into a float
+    return evaluate    # array of the right shape needs no broadcast (the same values)
 
 
 def printed_namespace() -> dict:

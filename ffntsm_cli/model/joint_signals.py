@@ -86,9 +86,11 @@ class JointDisturbance:
         an array (N, n)."""
         q, dq = np.atleast_2d(q), np.atleast_2d(dq)
         columns = (*q.T, *dq.T)
+        out = np.empty((q.shape[0], len(self._fns)))
         with np.errstate(all="ignore"):
-            return np.stack([np.broadcast_to(np.asarray(fn(t, *columns), dtype=float),
-                                             (q.shape[0],)) for fn in self._fns], axis=1)
+            for j, fn in enumerate(self._fns):  # a constant in q, dq fills its column
+                out[:, j] = fn.raw(t, *columns)
+        return out
 
     def kernel_sources(self) -> tuple[str, ...] | None:
         """The printed expression of each joint for a compiled kernel, or None when one has
