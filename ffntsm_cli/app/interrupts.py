@@ -89,11 +89,30 @@ def signals_interrupt() -> Iterator[None]:
             raise Terminated(signum)
 
     previous = {s: signal.signal(s, handler) for s in SIGNALS}
+    _FIRED.append(fired)
     try:
         yield
+        raise_if_stopped()  # a Terminated that something swallowed: the block must not succeed
     finally:
+        _FIRED.remove(fired)
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+#: The signals received by the :func:`signals_interrupt` blocks now running (one list each).
+_FIRED: list[list[int]] = []
+
+
+def raise_if_stopped() -> None:
+    """Raise :class:`Terminated` again when a :func:`signals_interrupt` block got its stop
+    signal but the exception did not come through: Python runs a handler at whatever bytecode
+    the main thread is at, and an exception raised inside a ``__del__``, a weakref or a
+    ``gc.callbacks`` hook is printed and dropped. Called before a run directory is published
+    (:func:`ffntsm_cli.app.rundir.staged_dir`) and when the block ends, so that a SIGTERM can
+    never end in a complete run and exit status 0."""
+    for fired in _FIRED:
+        if fired:
+            raise Terminated(fired[0])
 
 
 class Deferred:

@@ -30,6 +30,7 @@ import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
+from ffntsm_cli.app.interrupts import raise_if_stopped
 from ffntsm_cli.model.errors import FfntsmError
 from ffntsm_cli.report.manifest import is_run_manifest
 
@@ -238,6 +239,7 @@ def staged_dir(run_dir: Path, force: bool = False):
                 raise os_error(exc, run_dir, tmp) from None
             except UnicodeEncodeError as exc:
                 raise encode_error(exc, run_dir) from None
+            raise_if_stopped()  # a stop signal whose exception was swallowed: not published
             publish(tmp, run_dir, force)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
