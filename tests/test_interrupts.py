@@ -19,17 +19,20 @@ from ffntsm_cli.app.interrupts import Terminated, signals_interrupt
 from ffntsm_cli.app.rundir import staged_dir
 
 
-class _SwallowedTerm:
-    """Sends SIGTERM to this process from its finalizer (where the exception is dropped)."""
+class _Swallowed:
+    """Sends ``sig`` to this process from its finalizer (where the exception is dropped)."""
+
+    def __init__(self, sig):
+        self.sig = sig
 
     def __del__(self):
-        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), self.sig)
         for _ in range(1000):  # bytecodes, so that the pending handler runs in here
             pass
 
 
-def _swallow() -> None:
-    obj = _SwallowedTerm()
+def _swallow(sig=signal.SIGTERM) -> None:
+    obj = _Swallowed(sig)
     del obj
     gc.collect()
 
@@ -65,3 +68,22 @@ def test_a_block_without_a_signal_ends_normally(tmp_path):
     assert (tmp_path / "r" / "metrics.csv").is_file()
     with signals_interrupt():
         pass  # a later block starts with no signal
+
+
+def test_a_ctrl_c_whose_exception_a_finalizer_dropped_still_ends_the_block(dropped):
+    """SIGINT under Python's default handler: recorded as well, raised again at the end."""
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(KeyboardInterrupt) as info, signals_interrupt():
+        _swallow(signal.SIGINT)
+    assert type(info.value) is KeyboardInterrupt and dropped == [KeyboardInterrupt]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_an_ignored_sigint_stays_ignored():
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with signals_interrupt():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            os.kill(os.getpid(), signal.SIGINT)  # ignored: the block ends normally
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -76,25 +76,33 @@ def _main_thread() -> bool:
 @contextmanager
 def signals_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (once; SIGINT keeps
-    raising ``KeyboardInterrupt``); the previous handlers come back afterwards. Outside the
-    main thread (where Python cannot install handlers) the block runs unchanged."""
+    raising ``KeyboardInterrupt``, and is recorded when Python's default handler had it); the
+    previous handlers come back afterwards. A signal received is raised again when the block
+    ends without its exception (:func:`raise_if_stopped`). Outside the main thread (where
+    Python cannot install handlers) the block runs unchanged."""
     if not _main_thread():
         yield
         return
-    fired = []
+    fired, interrupted = [], []
 
     def handler(signum, frame):
         if not fired:
             fired.append(signum)
             raise Terminated(signum)
 
+    def interrupt(signum, frame):  # Python's default_int_handler, which also records
+        interrupted.append(signum)
+        raise KeyboardInterrupt
+
     previous = {s: signal.signal(s, handler) for s in SIGNALS}
-    _FIRED.append(fired)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not ignored, not own
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, interrupt)
+    _FIRED.extend((fired, interrupted))
     try:
         yield
-        raise_if_stopped()  # a Terminated that something swallowed: the block must not succeed
+        raise_if_stopped()  # an exception that something swallowed: the block must not succeed
     finally:
-        _FIRED.remove(fired)
+        _FIRED[:] = [f for f in _FIRED if f is not fired and f is not interrupted]
         for s, h in previous.items():
             signal.signal(s, h)
 
@@ -104,15 +112,16 @@ _FIRED: list[list[int]] = []
 
 
 def raise_if_stopped() -> None:
-    """Raise :class:`Terminated` again when a :func:`signals_interrupt` block got its stop
-    signal but the exception did not come through: Python runs a handler at whatever bytecode
-    the main thread is at, and an exception raised inside a ``__del__``, a weakref or a
-    ``gc.callbacks`` hook is printed and dropped. Called before a run directory is published
-    (:func:`ffntsm_cli.app.rundir.staged_dir`) and when the block ends, so that a SIGTERM can
-    never end in a complete run and exit status 0."""
+    """Raise :class:`Terminated` (``KeyboardInterrupt`` for SIGINT) again when a
+    :func:`signals_interrupt` block got its stop signal but the exception did not come
+    through: Python runs a handler at whatever bytecode the main thread is at, and an
+    exception raised inside a ``__del__``, a weakref or a ``gc.callbacks`` hook is printed and
+    dropped. Called before a run directory is published (:func:`ffntsm_cli.app.rundir.
+    staged_dir`) and when the block ends, so that a stop signal can never end in a complete
+    run and exit status 0."""
     for fired in _FIRED:
         if fired:
-            raise Terminated(fired[0])
+            raise KeyboardInterrupt if fired[0] == signal.SIGINT else Terminated(fired[0])
 
 
 class Deferred:
