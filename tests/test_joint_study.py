@@ -143,8 +143,7 @@ def test_a_study_of_the_sensor_seed_gives_each_sample_its_drawn_seed(tmp_path):
     """``uncertainty.vary: {sensor.seed: ...}`` on n joints: whole-number draws, and sample
     k's row is the n-joint loop of that sample with its drawn seed as trajectory k (its noise
     the draw ``(seed_k, k, m, channel)``); another trajectory index gives other noise."""
-    from ffntsm_cli.app.joint_robustness import _One
-    from ffntsm_cli.app.joint_runner import build_joint, joint_row, run_setup
+    from ffntsm_cli.app.joint_runner import batch_rows_of, build_joint, run_setup
 
     doc = copy.deepcopy(ARM)
     doc["sensor"] = {"std": {"x1": 1e-3, "x2": 1e-2}, "seed": 4}
@@ -165,7 +164,8 @@ def test_a_study_of_the_sensor_seed_gives_each_sample_its_drawn_seed(tmp_path):
                                        np.array([[1.0, -0.5, 0.5, 0.0]]), options,
                                        built.disturbance, trajectories=[k],
                                        **{**kwargs, "sensor": sensor})
-        return joint_row(exp, built.laws[0], built.joints, _One(tr, 0))
+        (one,) = batch_rows_of(exp, built.laws[0], built.joints, tr)
+        return one
 
     for k in range(3):
         want = row(float(seeds[k]), k)

@@ -134,6 +134,7 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
     if envelope and env.wants_envelope(experiment):
         grid = env.grid_times(experiment.simulation.steps, experiment.simulation.dt,
                               env.grid_stride(experiment.simulation.steps))
+    doc = {k: v for k, v in doc.items() if k not in ("uncertainty", "sweep", "ablation")}
     tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + CHUNK],
               "plants": fields[lo:lo + CHUNK], "x0": x0[lo:lo + CHUNK],
               "seeds": seeds[lo:lo + CHUNK] if SENSOR_SEED in values else None,
@@ -144,19 +145,10 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
                  grid=grid, metric_columns=joint_columns(experiment.joints))
 
 
-class _One:
-    """Trajectory ``i`` of a batch's record as :func:`joint_row` reads a run of one."""
-
-    def __init__(self, traj, i: int):
-        self.t = traj.t
-        self.e1 = np.ascontiguousarray(traj.e1[:, i:i + 1, :])
-        self.u = np.ascontiguousarray(traj.u[:, i:i + 1, :])
-
-
 def _batch(experiment, built, vlaw, plants, x0, samples, options, kwargs):
     """Rows and the coarse ``|e|`` of one chunk, one batch: a trajectory that fails is a
     failed row with its own error (the one a run of it alone raises), the others run on."""
-    from ffntsm_cli.app.joint_runner import joint_row
+    from ffntsm_cli.app.joint_runner import batch_rows_of
     from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 
     stride = env.grid_stride(options.steps)
@@ -168,14 +160,8 @@ def _batch(experiment, built, vlaw, plants, x0, samples, options, kwargs):
     K, N, n = tr.e1.shape
     with np.errstate(all="ignore"):
         norm = error_norm(tr.e1.reshape(K * N, n), m.norm).reshape(K, N)[::stride].T.copy()
-    rows = []
-    for i in range(N):
-        if i in faults:
-            rows.append(joint_row(experiment, vlaw, built.joints, error=faults[i]))
-            norm[i] = np.nan
-        else:
-            rows.append(joint_row(experiment, vlaw, built.joints, _One(tr, i)))
-    return rows, norm
+    norm[list(faults)] = np.nan
+    return batch_rows_of(experiment, vlaw, built.joints, tr, faults), norm
 
 
 def run_joint_task(task: dict) -> tuple[list[dict], np.ndarray]:

@@ -105,6 +105,25 @@ def joint_row(experiment, vlaw, joints, traj=None, error=None) -> dict:
     return row
 
 
+class _OneOfBatch:
+    """Trajectory ``i`` of a batch's record laid out as the record of a run of one
+    (contiguous arrays of shape ``(K, 1, n)``), as :func:`joint_row` reads it."""
+
+    def __init__(self, traj, i: int):
+        self.t = traj.t
+        self.e1 = np.ascontiguousarray(traj.e1[:, i:i + 1, :])
+        self.u = np.ascontiguousarray(traj.u[:, i:i + 1, :])
+
+
+def batch_rows_of(experiment, vlaw, joints, traj, faults=None) -> list[dict]:
+    """One metrics row per trajectory of the batch record ``traj`` (:func:`joint_row` of each
+    laid out as a run of one), or, for a trajectory in ``faults``, its failed row."""
+    faults = faults or {}
+    return [joint_row(experiment, vlaw, joints, error=faults[i]) if i in faults
+            else joint_row(experiment, vlaw, joints, _OneOfBatch(traj, i))
+            for i in range(traj.e1.shape[1])]
+
+
 def run_setup(experiment) -> tuple[bool, object, dict]:
     """``(realistic, options, kwargs)``: whether the experiment has the realistic loop's
     sections (:mod:`ffntsm_cli.config.joint_realism`), the engine options and the keyword

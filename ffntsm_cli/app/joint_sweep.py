@@ -40,7 +40,7 @@ from dataclasses import replace
 import numpy as np
 
 from ffntsm_cli.app.batches import RECORD_BYTES
-from ffntsm_cli.app.joint_runner import build_joint, joint_row
+from ffntsm_cli.app.joint_runner import batch_rows_of, build_joint, joint_row
 from ffntsm_cli.config import validate_data
 from ffntsm_cli.config.joint_models import SCALAR_FIELDS, joint_plant_class, joint_state
 from ffntsm_cli.config.joint_realism import is_realistic
@@ -193,16 +193,6 @@ def group_state(group, plant, state: dict, source) -> tuple:
     return first_state(validate_data(doc, source))
 
 
-class _One:
-    """Trajectory ``i`` of a batch's record, laid out as the record of a run of one
-    (contiguous arrays of shape ``(K, 1, n)``), as :func:`joint_row` reads it."""
-
-    def __init__(self, traj, i: int):
-        self.t = traj.t
-        self.e1 = np.ascontiguousarray(traj.e1[:, i:i + 1, :])
-        self.u = np.ascontiguousarray(traj.u[:, i:i + 1, :])
-
-
 def batch_options(experiment):
     """The engine options of a batch: those of ``ffntsm run`` of one of its points (a run
     too small for the compiled engine runs on numpy, and so does its batch)."""
@@ -238,12 +228,11 @@ def batch_rows(experiment, built, vlaw, x0) -> list[dict]:
         except SimulationError:
             for x in chunk:
                 try:
-                    rows.append(joint_row(experiment, vlaw, built.joints, _One(run(x), 0)))
+                    rows += batch_rows_of(experiment, vlaw, built.joints, run(x))
                 except SimulationError as exc:
                     rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
             continue
-        rows += [joint_row(experiment, vlaw, built.joints, _One(tr, i))
-                 for i in range(len(chunk))]
+        rows += batch_rows_of(experiment, vlaw, built.joints, tr)
     return rows
 
 
@@ -261,9 +250,7 @@ def _realistic_rows(experiment, built, vlaw, x0) -> list[dict]:
         tr = simulate_joints_realistic(built.plant, vlaw, built.references, chunk, options,
                                        built.disturbance, trajectories=np.zeros(len(chunk), int),
                                        faults=faults, **kwargs)
-        rows += [joint_row(experiment, vlaw, built.joints, error=faults[i]) if i in faults
-                 else joint_row(experiment, vlaw, built.joints, _One(tr, i))
-                 for i in range(len(chunk))]
+        rows += batch_rows_of(experiment, vlaw, built.joints, tr, faults)
     return rows
 
 
