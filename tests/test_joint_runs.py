@@ -258,3 +258,27 @@ def test_bound_of_an_arm_config_is_per_joint_and_the_largest_overall(arm_run):
         row["convergence_time_q2"])
     assert entries["proposed all"]["measured_convergence_time"] == float(row["convergence_time"])
     assert float(row["t_max"]) == entries["proposed all"]["t_max"]
+
+
+def test_an_input_disturbance_run_says_where_d_enters(tmp_path, monkeypatch):
+    """``disturbance_enters: input`` reaches the engine (the arm's tracking differs from the
+    acceleration run's), the resolved file and the tables' assumption; absent, the resolved
+    file does not name it (the committed results' byte-identity tests cover that)."""
+    monkeypatch.setenv("FFNTSM_ENGINE", "numpy")  # the compiled path: test_joint_signals.py
+    metrics = {}
+    for enters in (None, "input"):
+        doc = {**ARM, "simulation": {"dt": 0.001, "t_final": 1.0}}
+        if enters:
+            doc["disturbance_enters"] = enters
+        cfg = tmp_path / f"{enters}.yaml"
+        cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+        out = tmp_path / f"run_{enters}"
+        res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        resolved = (out / "config.resolved.yaml").read_text(encoding="utf-8")
+        assert ("disturbance_enters: input" in resolved) == bool(enters)
+        assert ("|(B d)_i| below" in (out / "tables.md").read_text(encoding="utf-8")) \
+            == bool(enters)
+        metrics[enters] = _csv(out / "metrics.csv")[0]
+        assert load_experiment(out / "config.resolved.yaml")[0].disturbance_enters == enters
+    assert metrics[None]["iae"] != metrics["input"]["iae"]

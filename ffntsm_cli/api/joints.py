@@ -25,10 +25,10 @@ def joint_signals(trajectory) -> dict:
 
 def joint_table(experiment, rows, what: str) -> tuple[list[dict], list[str]]:
     """The rows and columns of an n-joint run's ``table2.csv`` or ``table3.csv``."""
-    from ffntsm_cli.app.joint_runner import ASSUMPTION
+    from ffntsm_cli.app.joint_runner import assumption
     from ffntsm_cli.report.joint_report import TABLE2, TABLE3, table_rows
 
-    t2, t3 = table_rows(experiment, tuple(experiment.joints), rows, ASSUMPTION)
+    t2, t3 = table_rows(experiment, tuple(experiment.joints), rows, assumption(experiment))
     return (t2, TABLE2) if what == "table2" else (t3, TABLE3)
 
 

@@ -105,7 +105,7 @@ def joint_config_bounds(experiment, config, rd: Path) -> dict[str, Any]:
     """:func:`config_bounds` of an n-joint experiment: each controller's bound per joint (from
     that joint's gains; ``label joint``) and overall (the largest; ``label all``), beside the
     measured convergence of each joint and of ``|e|``, with the assumption they rest on."""
-    from ffntsm_cli.app.joint_runner import ASSUMPTION, build_joint
+    from ffntsm_cli.app.joint_runner import assumption, build_joint
 
     built = build_joint(experiment)
     columns = ["convergence_time", *(f"convergence_time_{j}" for j in built.joints)]
@@ -135,4 +135,5 @@ def joint_config_bounds(experiment, config, rd: Path) -> dict[str, Any]:
     return {"config": str(config), "name": experiment.name, "run_dir": str(rd),
             "metrics": str(rd / "metrics.csv") if found else None,
             "threshold": m.threshold, "mode": m.mode, "norm": m.norm,
-            "joints": list(built.joints), "assumption": ASSUMPTION, "controllers": entries}
+            "joints": list(built.joints), "assumption": assumption(experiment),
+            "controllers": entries}

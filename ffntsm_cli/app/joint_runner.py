@@ -28,7 +28,7 @@ from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.errors import SimulationError
 from ffntsm_cli.model.joint_metrics import joint_metric_columns, joint_metrics
-from ffntsm_cli.model.joint_signals import JointDisturbance
+from ffntsm_cli.model.joint_signals import InputDisturbance, JointDisturbance, entering
 from ffntsm_cli.model.metrics import METRIC_COLUMNS
 from ffntsm_cli.model.signals import Reference
 from ffntsm_cli.report.joint_report import write_joint_report
@@ -37,6 +37,17 @@ from ffntsm_cli.report.tables import write_csv
 #: The assumption every per-joint bound rests on (docstrings of the controllers' bounds).
 ASSUMPTION = ("exact model (the law knows F and B), |d_i| below joint i's switching gain; "
               "per joint, overall the largest")
+#: The same with ``disturbance_enters: input``: the law sees the acceleration ``B d``.
+ASSUMPTION_INPUT = ("exact model (the law knows F and B), |(B d)_i| below joint i's switching "
+                    "gain (d enters with the input: q'' = F + B (u + d)); per joint, overall "
+                    "the largest")
+
+
+def assumption(experiment) -> str:
+    """What the bounds in an n-joint experiment's tables rest on (:data:`ASSUMPTION`, or
+    :data:`ASSUMPTION_INPUT` with ``disturbance_enters: input``)."""
+    return ASSUMPTION_INPUT if experiment.disturbance_enters == "input" else ASSUMPTION
+
 #: Why a file with ``model``, ``control``, ``actuator`` or ``sensor`` runs on numpy.
 REALISTIC_NOTE = ("model/control/actuator/sensor: the compiled n-joint engine does not take "
                   "them yet, the numpy loop (engine/joint_realistic.py) runs them")
@@ -50,7 +61,7 @@ class JointBuilt:
     plant: object
     joints: tuple
     references: list
-    disturbance: JointDisturbance
+    disturbance: JointDisturbance | InputDisturbance
     laws: list
 
 
@@ -59,8 +70,10 @@ def build_joint(experiment) -> JointBuilt:
     plant = registry.create(registry.PLANTS, experiment.plant)
     joints = tuple(plant.joints)
     laws = [joint_controllers(entry, joints) for entry in experiment.controllers]
+    disturbance = entering(JointDisturbance(experiment.disturbance, joints), plant,
+                           experiment.disturbance_enters)
     return JointBuilt(plant, joints, [Reference(r) for r in experiment.reference],
-                      JointDisturbance(experiment.disturbance, joints), laws)
+                      disturbance, laws)
 
 
 def joint_bounds(vlaw) -> tuple[list[float], str]:
@@ -181,7 +194,7 @@ def write_joint_outputs(tmp, experiment, built: JointBuilt, trajs, rows) -> None
     (manifest excluded), into ``tmp``."""
     write_csv(tmp / "metrics.csv", joint_columns(built.joints), rows)
     (tmp / "config.resolved.yaml").write_text(resolved_yaml(experiment), encoding="utf-8")
-    write_joint_report(tmp, experiment, built.plant, trajs, rows, ASSUMPTION)
+    write_joint_report(tmp, experiment, built.plant, trajs, rows, assumption(experiment))
 
 
 def joint_engines(trajs, failures) -> dict[str, dict[str, str]]:

@@ -375,6 +375,7 @@ def joint_experiment_model():
         model: plant_union | None = None
         reference: list[str]
         disturbance: list[str]
+        disturbance_enters: Literal["acceleration", "input"] | None = None
         initial_state: JointInitialState
         controllers: list[dict[str, Any]] = Field(min_length=1, max_length=64)
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
@@ -391,7 +392,8 @@ def joint_experiment_model():
         @model_serializer(mode="wrap")
         def _without_absent_sections(self, handler):
             data = handler(self)
-            for name in ("evidence", "sweep", "uncertainty", "ablation", *SECTIONS):  # absent
+            for name in ("disturbance_enters", "evidence", "sweep", "uncertainty", "ablation",
+                         *SECTIONS):  # absent
                 if getattr(self, name) is None:
                     data.pop(name, None)
             return data

@@ -405,6 +405,7 @@ def experiment_model():
         parameters: dict[str, Any] | None = None
         reference: str = "0"
         disturbance: str = "0"
+        disturbance_enters: str | None = None
         initial_state: InitialState
         controllers: list[controller_union] = Field(min_length=1, max_length=64)
         cases: list[Case] | None = Field(default=None, min_length=1, max_length=64)
@@ -427,6 +428,15 @@ def experiment_model():
         _dist = field_validator("disturbance")(_expression(
             lambda v, w: check_disturbance(v.strip(), w) if isinstance(v, str)
             else check_expression(v, ("t", "x1", "x2", *w))))
+
+        @field_validator("disturbance_enters")
+        @classmethod
+        def _acceleration_only(cls, v):
+            if v is None or v == "acceleration":
+                return v
+            raise ValueError("on a plant of one joint the disturbance is an acceleration "
+                             "(x2' = f + b u + d): 'acceleration' only ('input' is for plants "
+                             "of n > 1 joints); write an input disturbance as b times it")
 
         @field_validator("parameters", mode="before")
         @classmethod
@@ -462,6 +472,8 @@ def experiment_model():
                 data.pop("model", None)
             if self.parameters is None:  # or without named constants
                 data.pop("parameters", None)
+            if self.disturbance_enters is None:  # or without saying where d acts
+                data.pop("disturbance_enters", None)
             for name in ("control", "actuator", "sensor"):  # or without the realistic loop
                 if getattr(self, name) is None:
                     data.pop(name, None)

@@ -110,11 +110,13 @@ def engine_source() -> str:
     return "\n\n\n".join(blocks) + "\n"
 
 
-def _plant_source(n: int, joints, dist, nz: int = 0) -> str:
+def _plant_source(n: int, joints, dist, nz: int = 0, enters: str = "acceleration") -> str:
     """``terms_into``, ``valid_at``, ``dist_into``, ``law_rows``, ``laws_into``,
     ``summary_start_all`` and ``summary_update_all`` for ``n`` joints, written out joint by
     joint (module docstring of :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed
-    texts, or None (zero); ``nz``: the law's controller states per joint (0: stateless)."""
+    texts, or None (zero); ``nz``: the law's controller states per joint (0: stateless);
+    ``enters``: ``input`` makes ``dist_into`` write ``B d`` (summed in joint order, as
+    :class:`ffntsm_cli.model.joint_signals.InputDisturbance`)."""
     qs = ", ".join([f"q[{j}]" for j in range(n)] + [f"dq[{j}]" for j in range(n)])
     lines = ['@njit(error_model="numpy")', "def terms_into(p, t, q, dq, F, B):",
              f"    o = terms(p, t, {qs})"]
@@ -122,12 +124,17 @@ def _plant_source(n: int, joints, dist, nz: int = 0) -> str:
     lines += [f"    B[{a}, {b}] = o[{n + a * n + b}]" for a in range(n) for b in range(n)]
     lines += ["", "", '@njit(error_model="numpy")', "def valid_at(p, q, dq):",
               f"    return valid(p, {qs})", "", "", '@njit(error_model="numpy")',
-              "def dist_into(t, _q, _dq, _d):"]
+              "def dist_into(t, _q, _dq, _B, _d):"]
     if dist is not None:
         for j, name in enumerate(joints):
             lines += [f"    {name} = _q[{j}]", f"    d{name} = _dq[{j}]"]
-    lines += [f"    _d[{j}] = {'0.0' if dist is None else f'float({dist[j]})'}"
-              for j in range(n)]
+    if dist is not None and enters == "input":
+        lines += [f"    _w{j} = float({dist[j]})" for j in range(n)]
+        lines += [f"    _d[{i}] = " + " + ".join(f"_B[{i}, {j}] * _w{j}" for j in range(n))
+                  for i in range(n)]
+    else:
+        lines += [f"    _d[{j}] = {'0.0' if dist is None else f'float({dist[j]})'}"
+                  for j in range(n)]
     lines += ["", "", '@njit(error_model="numpy")', "def law_rows(LP):",
               f"    return ({''.join(f'to_fixed_tuple(LP[{j}], NP), ' for j in range(n))})",
               "", "", '@njit(error_model="numpy")',
@@ -155,11 +162,12 @@ def _plant_source(n: int, joints, dist, nz: int = 0) -> str:
 
 @functools.lru_cache(maxsize=64)
 def module_source(law, terms, valid, joints: tuple, dist: tuple | None,
-                  sizes: tuple[int, int]) -> tuple[str, str] | None:
+                  sizes: tuple[int, int], enters: str = "acceleration") -> tuple[str, str] | None:
     """The generated module's ``(name, source)`` for the law, the plant's ``joint_terms`` and
     ``joint_valid``, its joints and the disturbance's printed texts (None: none), or None when
     a function is not importable by its qualified name. ``sizes``: the lengths of the law's
-    and the plant's parameter vectors and the number of controller states per joint."""
+    and the plant's parameter vectors and the number of controller states per joint;
+    ``enters``: where the disturbance acts (``acceleration`` or ``input``)."""
     names = [kernels.qualified(f) for f in (law, terms, valid)]
     if any(q is None for q in names):
         return None
@@ -168,7 +176,8 @@ def module_source(law, terms, valid, joints: tuple, dist: tuple | None,
     src = _HEADER.format(law=f"{lm}.{ln}", terms=f"{tm}.{tn}", dist=dist, numpy=_NUMPY,
                          steps=", ".join(_STEPS), lm=lm, ln=ln, tm=tm, tn=tn, vm=vm,
                          vn=vn, sizes=(n, *(int(v) for v in sizes)))
-    src += "\n\n" + _plant_source(n, joints, dist, int(sizes[2])) + "\n\n" + engine_source()
+    src += ("\n\n" + _plant_source(n, joints, dist, int(sizes[2]), enters) + "\n\n"
+            + engine_source())
     key = kernels.source_hash(tuple(sorted({*OWN_MODULES, lm, tm, vm})))
     key = hashlib.sha256((key + src).encode()).hexdigest()[:20]
     return f"{kernels.cache.KERNEL_PREFIX}joints_{ln}_{tn}_{key}", src
@@ -211,7 +220,7 @@ def plan(plant, vlaw, disturbance=None):
     kind = type(plant)
     sizes = (vlaw.params.shape[1], np.asarray(plant.parameter_vector()).size, vlaw.nz)
     named = module_source(vlaw.law, kind.joint_terms, kind.joint_valid, tuple(plant.joints),
-                          texts, sizes)
+                          texts, sizes, getattr(disturbance, "enters", "acceleration"))
     if named is None:
         return None, "the law or the plant's joint terms are not module-level functions"
     name, src = named

@@ -18,7 +18,8 @@ source (:data:`FUNCTIONS`, each decorated with numba's ``njit``) into a module g
 * ``terms_into(p, t, q, dq, F, B)``: the plant's ``joint_terms`` (the same function as
   :meth:`~ffntsm_cli.model.plants.joints.JointPlant.drift_gain`'s) unpacked into ``F`` (n,)
   and ``B`` (n, n); ``valid_at(p, q, dq)``: its ``joint_valid``;
-* ``dist_into(t, q, dq, d)``: the printed disturbance of each joint, or zeros;
+* ``dist_into(t, q, dq, B, d)``: the printed disturbance of each joint, or zeros; with
+  ``disturbance_enters: input``, ``B d`` (``B`` at the same point, as ``terms_into`` left it);
 * ``summary_start_all()`` and ``summary_update_all(accs, k, t, e, u, threshold, sel,
   first)``: the running summaries (:func:`ffntsm_cli.engine.steps.summary_start`,
   :func:`~ffntsm_cli.engine.steps.summary_update`), a tuple of ``NJ + 1`` (one per joint on
@@ -116,7 +117,7 @@ def joint_solve(B, v, A, x, u):
 def joint_accel(p, t, q, dq, u, F, B, d, out):
     """``out = F(q, q') + B(q) u + d(t, q, q')``, ``(B u)_i`` summed in joint order."""
     terms_into(p, t, q, dq, F, B)
-    dist_into(t, q, dq, d)
+    dist_into(t, q, dq, B, d)
     for i in range(NJ):
         bu = B[i, 0] * u[0]
         for j in range(1, NJ):
@@ -137,7 +138,7 @@ def joint_stage(p, lp, t, q, dq, r, dr, ddr, k, z, F, B, v, s, A, xw, u, dz, d, 
         for b in range(NJ):
             nan_b = nan_b or np.isnan(B[a, b])
             scale = max(scale, np.abs(B[a, b]))
-    dist_into(t, q, dq, d)
+    dist_into(t, q, dq, B, d)
     for a in range(NJ):
         bu = B[a, 0] * u[0]
         for b in range(1, NJ):
@@ -224,7 +225,7 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record
         if nan_b or not pivot >= B_MIN * scale:
             joint_stop(fi, GAIN_VANISHED, t, 1, pivot, det, y1, y2)
             break
-        dist_into(t, y1, y2, d)
+        dist_into(t, y1, y2, B, d)
         for a in range(NJ):
             bu = B[a, 0] * u[0]
             for b in range(1, NJ):

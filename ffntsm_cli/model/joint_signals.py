@@ -7,6 +7,9 @@ on joint ``i`` (``q'' = F + B u + d``). :class:`JointDisturbance` evaluates them
 :func:`ffntsm_cli.engine.multi_joint.simulate_joints` and gives their printed texts to the
 compiled engine (:mod:`ffntsm_cli.engine.joint_kernels`), which writes them into its module as
 the one-joint kernels do (:meth:`ffntsm_cli.model.signals.Disturbance.kernel_source`).
+:class:`InputDisturbance` makes the same expressions an input disturbance,
+``q'' = F + B (u + d)`` (``disturbance_enters: input``): ``d`` in the input's units, the
+joint torques of ``M q'' + C q' + g = u + d``.
 """
 
 from __future__ import annotations
@@ -96,3 +99,48 @@ class JointDisturbance:
         """The printed expression of each joint for a compiled kernel, or None when one has
         none (:meth:`ffntsm_cli.model.expressions.Expression.printed`)."""
         return None if any(p is None for p in self._printed) else self._printed
+
+
+#: Where a disturbance acts: ``acceleration`` (``q'' = F + B u + d``) or ``input``
+#: (``q'' = F + B (u + d)``).
+ENTERS = ("acceleration", "input")
+
+
+class InputDisturbance:
+    """A disturbance that enters with the input, ``q'' = F + B (u + d)``: the acceleration
+    ``(B d)_i = B_i1 d_1 + B_i2 d_2 + ...`` (summed in joint order, as the compiled
+    engine's ``dist_into`` does) with ``B = B(q)`` of the true plant.
+
+    Parameters
+    ----------
+    disturbance : JointDisturbance
+        ``d(t, q, q')`` in the input's units (N m on the arm).
+    plant : JointPlant
+        The plant whose ``B(q)`` carries it (the true plant, not the controller's model).
+    """
+
+    enters = "input"
+
+    def __init__(self, disturbance: JointDisturbance, plant):
+        self.disturbance, self.plant = disturbance, plant
+        self.joints, self.sources = disturbance.joints, disturbance.sources
+
+    def __call__(self, t, q, dq):
+        """``B(q) d(t, q, q')`` on the batch ``q``, ``dq`` (N, n): an array (N, n)."""
+        q, dq = np.atleast_2d(q), np.atleast_2d(dq)
+        w = self.disturbance(t, q, dq)
+        _, B = self.plant.drift_gain(q, dq)
+        out = B[:, :, 0] * w[:, :1]
+        for j in range(1, w.shape[1]):
+            out = out + B[:, :, j] * w[:, j:j + 1]
+        return out
+
+    def kernel_sources(self) -> tuple[str, ...] | None:
+        """The printed expressions of ``d`` (the kernel multiplies by ``B`` itself)."""
+        return self.disturbance.kernel_sources()
+
+
+def entering(disturbance: JointDisturbance, plant, enters: str | None):
+    """``disturbance`` as it acts on ``plant``: itself for ``acceleration`` (or None), an
+    :class:`InputDisturbance` for ``input``."""
+    return InputDisturbance(disturbance, plant) if enters == "input" else disturbance
