@@ -53,6 +53,10 @@ from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
 UNSUPPORTED = ("cases", "paper")
+#: What each of them would be, or what does it instead, on n joints.
+_INSTEAD = {"cases": "; a sweep over plant fields runs the same plants: sweep: {over: "
+                     "{plant.m2: [1.0, 1.5]}} with ffntsm sweep",
+            "paper": "; the paper's Simulations 1 and 2 are one-joint experiments"}
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -283,7 +287,8 @@ def _prepare(data: dict) -> dict:
     cls = joint_plant_class(data["plant"]["type"])
     joints, plant = tuple(cls.joints), data["plant"]["type"]
     problems = [((key,), f"not supported for plants of n > 1 joints yet ({plant} has "
-                         f"{len(joints)}: {_joined(joints)})") for key in UNSUPPORTED
+                         f"{len(joints)}: {_joined(joints)}){_INSTEAD[key]}")
+                for key in UNSUPPORTED
                 if key in data]
     problems += realism_problems(data, joints, plant, per_joint)  # model, actuator, sensor
     problems += _signal_problems(data, "reference", joints, plant, reference_texts)
