@@ -322,3 +322,29 @@ def test_adaptive_evidence_locates_the_entry_a_fine_rk4_record_brackets(tmp_path
                                 rtol=1e-6, atol=1e-9)
     assert np.all(first - dt - 1e-6 <= mine.t_settle) and np.all(mine.t_settle <= first + 1e-6)
     assert float(row["worst_time"]) == pytest.approx(mine.t_settle.max(), rel=1e-12)
+
+
+def test_zuos_underflow_at_a_large_state_is_the_laws_own_transient():
+    """The one failed state of the adaptive arm evidence at ``|x0| <= 1000``
+    (docs/multi_joint.md, ``tools/zuo_transient.py``, which finds it by sampling; written in
+    here): Zuo's closed loop would bring a rate to zero within 1e-11 s, its Jacobian has an
+    eigenvalue above 1e11 1/s, the others' are stable there; at rtol 1e-4 the step underflows,
+    at 1e-3 the state settles."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "zuo_transient.py"
+    spec = importlib.util.spec_from_file_location("zuo_transient", path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    exp, built = tool.experiment()
+    x = np.array([-638.4202502404437, 655.3672016443859, -219.10851949419813,
+                  90.21349218447163])
+    found = tool.transient(exp, built, x)
+    qdd, ttz, eig = found["zuo"]
+    assert np.abs(qdd).min() > 1e13 and ttz < 1e-11 and eig > 1e11
+    assert all(found[k][2] < 0 for k in ("proposed", "polyakov", "li"))
+    sim = exp.simulation
+    tight = tool.settle(exp, built, "zuo", x, sim.rtol, sim.atol)
+    assert tight.status[0] == "underflow" and "step-size underflow" in tight.reason[0]
+    assert tool.settle(exp, built, "zuo", x, 1e-3, 1e-5).status[0] == "settled"
