@@ -137,6 +137,40 @@ def test_summary_mode_equals_the_statistics_of_the_record(name):
     assert np.all(np.isfinite(summ.norm.first_entry_time))  # the loops converged
 
 
+@pytest.mark.parametrize("every", [3, 7])
+def test_record_every_keeps_every_kth_sample_of_the_full_record(every):
+    """``record_every``: the record is the full record's samples ``0, k, 2k, ...`` bit for bit
+    (the integration still steps by ``dt``; 7 does not divide the 2000 steps), on the
+    compiled and on the numpy engine; the summaries are the statistics of that record, their
+    last state its last sample."""
+    plant, vlaw, refs, dist, x0 = setup("arm")
+    full = simulate_joints_compiled(plant, vlaw, refs, x0, opts(2.0), dist)
+    kw = dict(threshold=0.02, sample_step=every * 2e-3, window=(0.5, 1.9))
+    for engine in ("kernel", "numpy"):
+        cut = simulate_joints_compiled(plant, vlaw, refs, x0,
+                                       opts(2.0, record_every=every, engine=engine), dist)
+        assert np.array_equal(cut.t, full.t[::every]) and np.array_equal(cut.qd, full.qd[::every])
+        for f in FIELDS:
+            x, y = getattr(cut, f), getattr(full, f)[::every]
+            assert x.shape == y.shape
+            if engine == "kernel":
+                assert np.array_equal(x, y), f
+            else:
+                assert np.max(np.abs(x - y)) <= 1e-9 * np.ptp(y), f
+    summ = simulate_joints_compiled(plant, vlaw, refs, x0,
+                                    opts(2.0, record_every=every, record=False, **kw), dist)
+    t, k = full.t[::every], len(full.t[::every]) - 1
+    for i in range(len(x0)):
+        for j in range(plant.dof):
+            want = compute_metrics(t, full.e1[::every, i, j], full.u[::every, i, j],
+                                   every * 1e-3, mode="first_entry", **kw)
+            got = summ.per_joint[j].metrics(i, "first_entry")
+            for key, value in want.items():
+                assert (np.isnan(value) and np.isnan(got[key])) or \
+                    got[key] == pytest.approx(value, rel=1e-12, abs=1e-300), (i, j, key)
+        assert np.array_equal(summ.q[i], full.q[k * every, i])
+
+
 # ---------------------------------------------------------------------------------------------
 # faults
 

@@ -282,3 +282,39 @@ def test_an_input_disturbance_run_says_where_d_enters(tmp_path, monkeypatch):
         metrics[enters] = _csv(out / "metrics.csv")[0]
         assert load_experiment(out / "config.resolved.yaml")[0].disturbance_enters == enters
     assert metrics[None]["iae"] != metrics["input"]["iae"]
+
+
+@pytest.mark.parametrize("extra", [{}, {"actuator": {"limit": 40}},
+                                   {"simulation": {"integrator": "adaptive",
+                                                   "control_update": "continuous"}}],
+                         ids=["ideal", "realistic", "adaptive"])
+def test_record_every_coarsens_the_record_and_the_metrics_as_for_one_joint(tmp_path, monkeypatch,
+                                                                           extra):
+    """``simulation.record_every: 4`` on an arm (the numpy loops; the compiled engine's is
+    tests/test_joint_kernels.py's test_record_every_keeps_every_kth_sample_of_the_full_record):
+    the time series hold every 4th sample, the metrics are those of that record (TV on its
+    samples), and the tables name its spacing."""
+    monkeypatch.setenv("FFNTSM_ENGINE", "numpy")
+    runs = {}
+    for every in (1, 4):
+        doc = {**ARM, **extra}
+        doc["simulation"] = {"dt": 0.001, "t_final": 1.0, **extra.get("simulation", {}),
+                             "record_every": every}
+        cfg = tmp_path / f"e{every}.yaml"
+        cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+        out = tmp_path / f"run{every}"
+        res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        runs[every] = out
+    fine = _csv(runs[1] / "timeseries" / "proposed.csv")
+    coarse = _csv(runs[4] / "timeseries" / "proposed.csv")
+    assert len(fine) == 1001 and len(coarse) == 251
+    for a, b in zip(coarse, fine[::4], strict=True):
+        assert float(a["t"]) == float(b["t"])
+        assert math.isclose(float(a["u1"]), float(b["u1"]), rel_tol=1e-9, abs_tol=1e-12)
+    m1, m4 = _csv(runs[1] / "metrics.csv")[0], _csv(runs[4] / "metrics.csv")[0]
+    u = np.array([[float(r["u1"]), float(r["u2"])] for r in coarse])
+    tv = np.abs(np.diff(u, axis=0)).sum()
+    assert math.isclose(float(m4["tv"]), tv, rel_tol=1e-9)
+    assert not math.isclose(float(m1["tv"]), float(m4["tv"]), rel_tol=1e-6)
+    assert _csv(runs[4] / "table3.csv")[0]["sample_step"] == "0.004"

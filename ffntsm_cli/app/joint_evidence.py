@@ -151,7 +151,7 @@ def run_controller(experiment, built, vlaw, x0, progress=None) -> Outcome:
         return run_adaptive(experiment, built, vlaw, x0, progress)
     cfg = experiment.evidence
     options = replace(experiment.simulation.options(), t_final=cfg.t_max)
-    per = RECORD_COLUMNS * len(built.joints) * (options.steps + 1) * 8
+    per = RECORD_COLUMNS * len(built.joints) * (options.steps // options.record_every + 1) * 8
     size = max(1, RECORD_BYTES // per)
     N = len(x0)
     t_settle, closest = np.full(N, np.nan), np.full(N, np.nan)

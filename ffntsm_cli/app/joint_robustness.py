@@ -132,8 +132,9 @@ def plan_joint_study(experiment, doc: dict, samples: int | None = None,
         seeds.append(int(drawn[SENSOR_SEED]) if SENSOR_SEED in drawn else None)
     grid = None
     if envelope and env.wants_envelope(experiment):
-        grid = env.grid_times(experiment.simulation.steps, experiment.simulation.dt,
-                              env.grid_stride(experiment.simulation.steps))
+        sim = experiment.simulation  # the envelope's grid: recorded samples
+        recorded = sim.steps // sim.record_every
+        grid = env.grid_times(recorded, sim.dt * sim.record_every, env.grid_stride(recorded))
     doc = {k: v for k, v in doc.items() if k not in ("uncertainty", "sweep", "ablation")}
     tasks = [{"doc": doc, "controller": j, "samples": good[lo:lo + CHUNK],
               "plants": fields[lo:lo + CHUNK], "x0": x0[lo:lo + CHUNK],
@@ -151,7 +152,7 @@ def _batch(experiment, built, vlaw, plants, x0, samples, options, kwargs):
     from ffntsm_cli.app.joint_runner import batch_rows_of
     from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 
-    stride = env.grid_stride(options.steps)
+    stride = env.grid_stride(options.steps // options.record_every)
     m = experiment.metrics
     faults: dict = {}
     tr = simulate_joints_realistic(stacked_plant(plants), vlaw, built.references, x0, options,

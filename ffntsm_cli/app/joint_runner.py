@@ -111,7 +111,8 @@ def joint_row(experiment, vlaw, joints, traj=None, error=None) -> dict:
         return row
     m = experiment.metrics
     row.update(joint_metrics(
-        traj.t, traj.e1[:, 0, :], traj.u[:, 0, :], experiment.simulation.dt, joints=joints,
+        traj.t, traj.e1[:, 0, :], traj.u[:, 0, :],
+        experiment.simulation.dt * experiment.simulation.record_every, joints=joints,
         thresholds=m.thresholds(len(joints)), threshold_per_joint=isinstance(m.threshold, list),
         norm=m.norm, mode=m.mode, sample_step=m.sample_step, window=m.window))
     row["status"] = "ok"

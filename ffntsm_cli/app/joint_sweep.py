@@ -213,7 +213,7 @@ def batch_rows(experiment, built, vlaw, x0) -> list[dict]:
     if is_realistic(experiment):
         return _realistic_rows(experiment, built, vlaw, x0)
     options = batch_options(experiment)
-    per = RECORD_COLUMNS * len(built.joints) * (options.steps + 1) * 8
+    per = RECORD_COLUMNS * len(built.joints) * (options.steps // options.record_every + 1) * 8
     size = max(1, RECORD_BYTES // per)
 
     def run(states):
@@ -242,7 +242,8 @@ def _realistic_rows(experiment, built, vlaw, x0) -> list[dict]:
     from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
 
     _, options, kwargs = run_setup(experiment)
-    per = (RECORD_COLUMNS + 4) * len(built.joints) * (options.steps + 1) * 8
+    per = ((RECORD_COLUMNS + 4) * len(built.joints) * (options.steps // options.record_every + 1)
+           * 8)
     size = max(1, RECORD_BYTES // per)
     rows = []
     for lo in range(0, len(x0), size):

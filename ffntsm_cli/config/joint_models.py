@@ -413,14 +413,10 @@ def joint_experiment_model():
         @model_validator(mode="after")
         def _checks(self):
             problems = []
-            sim = self.simulation
             problems += _adaptive_problems(self)
             if self.model is not None and self.evidence is not None:  # as control, sensor...
                 problems.append((("model",), "does not combine with evidence: on n joints the "
                                              "fixed-time evidence runs the exact model"))
-            if sim.record_every != 1:
-                problems.append((("simulation", "record_every"), "the n-joint engine records "
-                                 "every step: must be 1"))
             problems += _sampling_problems(self)  # metrics.sample_step and window, as n = 1
             problems += _control_problems(self)  # control, actuator, sensor: as n = 1
             problems += bandwidth_problems(self)  # sensor.bandwidth below Nyquist, as n = 1

@@ -432,11 +432,10 @@ def experiment_model():
         @field_validator("disturbance_enters")
         @classmethod
         def _acceleration_only(cls, v):
-            if v is None or v == "acceleration":
-                return v
-            raise ValueError("on a plant of one joint the disturbance is an acceleration "
-                             "(x2' = f + b u + d): 'acceleration' only ('input' is for plants "
-                             "of n > 1 joints); write an input disturbance as b times it")
+            if v not in (None, "acceleration"):
+                from ffntsm_cli.model.signals import ONE_JOINT_ENTERS
+                raise ValueError(ONE_JOINT_ENTERS)
+            return v
 
         @field_validator("parameters", mode="before")
         @classmethod

@@ -256,7 +256,7 @@ def _ro(v, dtype=np.float64):
 
 
 def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection, *,
-            n_threads=None, progress=None, i_range=None, z0=None, ref_half=None):
+            n_threads=None, progress=None, i_range=None, z0=None, ref_half=None, every=1):
     """Run the kernel over the batch ``x0`` (N, 2n) on the thread pool.
 
     Parameters
@@ -281,11 +281,14 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
         (``nz = 0``, a stateless law).
     ref_half : tuple of 3 ndarray, optional
         The references at ``(k + 1/2) dt``, for ``RK4_CONTINUOUS`` (default ``ref``).
+    every : int
+        Record (or summarise) every ``every``-th step (``simulation.record_every``);
+        ``selection`` counts recorded samples.
 
     Returns
     -------
     rec, acc, final, fault : ndarray
-        ``(N, 6 + nz, n, steps + 1)`` record (``(1, 6 + nz, n, 1)`` without one),
+        ``(N, 6 + nz, n, steps // every + 1)`` record (``(1, 6 + nz, n, 1)`` without one),
         ``(N, n + 1, NSUM)``
         summaries, ``(N, 2n)`` last recorded state, ``(N, 5 + 2n)`` fault rows
         (:mod:`ffntsm_cli.engine.joint_loop`).
@@ -296,7 +299,7 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
     rows = max(total, 1)
     z0 = np.zeros((nj, 0)) if z0 is None else np.asarray(z0, dtype=np.float64)
     nr = 6 + z0.shape[1]
-    rec = np.empty((rows, nr, nj, n + 1)) if record else np.zeros((1, nr, nj, 1))
+    rec = np.empty((rows, nr, nj, n // every + 1)) if record else np.zeros((1, nr, nj, 1))
     acc, final = np.zeros((rows, nj + 1, NSUM)), np.full((rows, 2 * nj), np.nan)
     fault = np.zeros((rows, len(FAULT_HEAD) + 2 * nj))
     abort = np.zeros(1, np.int64)
@@ -307,7 +310,7 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
     j_lo, j_hi, stride = (int(v) for v in selection)
     head = (_ro(LP), _ro(P), _ro(z0.reshape(nj, -1)), x0)
     tail = (*(_ro(v) for v in ref), *(_ro(v) for v in (ref if ref_half is None else ref_half)),
-            float(dt), int(n), int(scheme), bool(record), rec,
+            float(dt), int(n), int(scheme), int(every), bool(record), rec,
             float(threshold), j_lo, j_hi, stride, acc, final, fault, abort)
 
     def chunk(c):
@@ -439,13 +442,13 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
     info = {"engine": "kernel", "engine_note": note}
     ref = _references(references, steps, dt)
     half = _references(references, steps, dt, 0.5) if scheme == RK4_CONTINUOUS else ref
-    K = steps + 1
-    t_rec = np.arange(K) * dt
-    selection = _selection(t_rec, dt, options.sample_step, options.window)
+    every = options.record_every
+    t_rec = np.arange(0, steps + 1, every) * dt
+    selection = _selection(t_rec, dt * every, options.sample_step, options.window)
     rec, acc, final, fault = execute(
         module, vlaw.params, plant.parameter_vector(), x0, ref, dt, steps, scheme,
         options.record, options.threshold, selection, n_threads=options.threads,
-        progress=progress, z0=vlaw.z0, ref_half=half)
+        progress=progress, z0=vlaw.z0, ref_half=half, every=every)
     if progress is not None:
         progress(1.0)
     if options.record:
@@ -453,7 +456,8 @@ def simulate_joints_compiled(plant, vlaw, references, x0, options: SimulationOpt
         if err is not None:
             raise err
         tr = JointTrajectory(vlaw.label, tuple(plant.joints), t_rec,
-                             *(rec[:, c].transpose(2, 0, 1) for c in (0, 1)), ref[0].T.copy(),
+                             *(rec[:, c].transpose(2, 0, 1) for c in (0, 1)),
+                             ref[0][:, ::every].T.copy(),
                              *(rec[:, c].transpose(2, 0, 1) for c in (2, 3, 4, 5)),
                              {name: rec[:, 6 + c].transpose(2, 0, 1)
                               for c, name in enumerate(vlaw.state_names)})
@@ -467,7 +471,8 @@ def _joint_summary(label, plant, acc, final, fault, options, info) -> JointSumma
     accumulators laid out as the one-joint kernel's ``out`` and read by
     :func:`ffntsm_cli.engine.simulate._summary`."""
     N, n = final.shape[0], plant.dof
-    step = options.dt if options.sample_step is None else options.sample_step
+    step = (options.dt * options.record_every if options.sample_step is None
+            else options.sample_step)
     col = {name: OUT_FIELDS.index(name) for name in OUT_FIELDS}
     status = fault[:, 0].astype(int)
     failed = status != OK

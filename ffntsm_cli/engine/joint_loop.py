@@ -175,14 +175,17 @@ def joint_stop(fault, code, t, phase, pivot, det, q, dq):
         fault[5 + NJ + j] = dq[j]
 
 
-def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
+def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, every, record, rec,
               threshold, j_lo, j_hi, stride, acc, final, fault, abort, done):
-    """Trajectory ``i`` of the batch ``x0`` over ``n`` steps of ``dt``: its record
-    ``rec[i]`` (``(6 + NZ, NJ, n + 1)``: ``q, q', e1, e2, s, u`` and the controller states,
+    """Trajectory ``i`` of the batch ``x0`` over ``n`` steps of ``dt``, recorded at every
+    ``every``-th step (``simulation.record_every``): its record
+    ``rec[i]`` (``(6 + NZ, NJ, n // every + 1)``: ``q, q', e1, e2, s, u`` and the controller
+    states,
     ``Z0`` (NJ, NZ) at the start; ``rh, drh, ddrh``: the references at ``(k + 1/2) dt`` for
     ``RK4_CONTINUOUS``) or its running summaries
     ``acc[i]`` (``(NJ + 1, NSUM)``, module docstring; samples ``j_lo..j_hi`` by ``stride``
-    count for TV and effort), its last recorded ``(q, q')`` in ``final[i]`` and its fault in
+    count for TV and effort, indices of recorded samples), its last recorded ``(q, q')`` in
+    ``final[i]`` and its fault in
     ``fault[i]``. ``LP``: the law's parameters, a row per joint; ``p``: the plant's."""
     y1, y2, g2 = np.empty(NJ), np.empty(NJ), np.empty(NJ)
     F, B, d, v, u, s, e = (np.empty(NJ), np.empty((NJ, NJ)), np.empty(NJ), np.empty(NJ),
@@ -207,6 +210,8 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record
         joint_stop(fi, code, 0.0, 0, np.nan, np.nan, y1, y2)
         n = -1  # no step
     nsel, next_sel, h = 0, j_lo, 0.5 * dt
+    next_rec, jr = 0, 0
+    last1, last2 = np.full(NJ, np.nan), np.full(NJ, np.nan)
     for k in range(n + 1):
         t = k * dt
         if (k & (TICK - 1)) == 0 and k > 0:
@@ -237,23 +242,28 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record
             break
         for j in range(NJ):
             e[j] = y1[j] - r[j, k]
-        if record:
+        if k == next_rec:
+            next_rec += every
+            if record:
+                for j in range(NJ):
+                    rec[i, 0, j, jr] = y1[j]
+                    rec[i, 1, j, jr] = y2[j]
+                    rec[i, 2, j, jr] = e[j]
+                    rec[i, 3, j, jr] = y2[j] - dr[j, k]
+                    rec[i, 4, j, jr] = s[j]
+                    rec[i, 5, j, jr] = u[j]
+                    for c in range(NZ):
+                        rec[i, 6 + c, j, jr] = z[j, c]
+            else:
+                sel = jr == next_sel and jr <= j_hi
+                if sel:
+                    next_sel += stride
+                accs = summary_update_all(accs, jr, t, e, u, threshold, sel, nsel == 0)
+                if sel:
+                    nsel += 1
             for j in range(NJ):
-                rec[i, 0, j, k] = y1[j]
-                rec[i, 1, j, k] = y2[j]
-                rec[i, 2, j, k] = e[j]
-                rec[i, 3, j, k] = y2[j] - dr[j, k]
-                rec[i, 4, j, k] = s[j]
-                rec[i, 5, j, k] = u[j]
-                for c in range(NZ):
-                    rec[i, 6 + c, j, k] = z[j, c]
-        else:
-            sel = k == next_sel and k <= j_hi
-            if sel:
-                next_sel += stride
-            accs = summary_update_all(accs, k, t, e, u, threshold, sel, nsel == 0)
-            if sel:
-                nsel += 1
+                last1[j], last2[j] = y1[j], y2[j]
+            jr += 1
         if k == n:
             break
         if scheme == EULER:
@@ -327,10 +337,10 @@ def joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record
             acc[i, c, m] = accs[c][m]
     if fi[0] == OK:
         for j in range(NJ):
-            final[i, j], final[i, NJ + j] = y1[j], y2[j]
+            final[i, j], final[i, NJ + j] = last1[j], last2[j]
 
 
-def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
+def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, every, record, rec,
           threshold, j_lo, j_hi, stride, acc, final, fault, abort, done):
     """Trajectories ``i0 <= i < i1`` of the batch ``x0``, one :func:`joint_run` each, with
     the plant's parameters ``P`` as a tuple of ``NQ`` floats, ``Z0`` the controller's initial
@@ -340,6 +350,6 @@ def drive(LP, P, Z0, x0, i0, i1, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, recor
     p = to_fixed_tuple(P, NQ)
     for i in range(i0, i1):
         before = done[0]
-        joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, record, rec,
-                  threshold, j_lo, j_hi, stride, acc, final, fault, abort, done)
+        joint_run(LP, p, Z0, i, x0, r, dr, ddr, rh, drh, ddrh, dt, n, scheme, every, record,
+                  rec, threshold, j_lo, j_hi, stride, acc, final, fault, abort, done)
         done[0] = before + n + 1

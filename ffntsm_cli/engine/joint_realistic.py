@@ -297,4 +297,4 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     measured = {} if sensor is None else {"q": rec["qm"], "dq": rec["dqm"]}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
                            rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],
-                           state, rec["ua"], measured)
+                           state, rec["ua"], measured).every(options.record_every)

@@ -108,6 +108,23 @@ class JointTrajectory:
     u_applied: np.ndarray | None = None
     measured: dict = field(default_factory=dict)
 
+    def every(self, k: int) -> JointTrajectory:
+        """The record at every ``k``-th sample from the first (``simulation.record_every``:
+        the samples ``0, k, 2k, ...``, as the compiled engine records them), copied; itself
+        for ``k = 1``."""
+        if k == 1:
+            return self
+
+        def cut(a):
+            return np.ascontiguousarray(a[::k])
+
+        return JointTrajectory(
+            self.label, self.joints, cut(self.t), cut(self.q), cut(self.dq), cut(self.qd),
+            cut(self.e1), cut(self.e2), cut(self.s), cut(self.u),
+            {n: cut(v) for n, v in self.state.items()},
+            None if self.u_applied is None else cut(self.u_applied),
+            {n: cut(v) for n, v in self.measured.items()})
+
 
 def _references(references, n_steps, dt, offset=0.0):
     """Each joint's ``(q_d, q_d', q_d'')`` at ``(k + offset) dt``, ``k = 0..n_steps``: arrays
@@ -276,7 +293,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     state = {name: rec_z[..., c] for c, name in enumerate(vlaw.state_names)}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
                            rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],
-                           state)
+                           state).every(options.record_every)
 
 
 def held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, u):

@@ -29,6 +29,12 @@ __all__ = ["Reference", "Disturbance", "reference_texts", "check_disturbance",
            "DISTURBANCE_VARIABLES", "Expression", "check_expression", "kernel_expression",
            "printed_cache_path", "whitelist_version"]
 
+#: Why a one-joint file cannot say ``disturbance_enters: input`` (n joints:
+#: :class:`ffntsm_cli.model.joint_signals.InputDisturbance`).
+ONE_JOINT_ENTERS = ("on a plant of one joint the disturbance is an acceleration (x2' = f + b u "
+                    "+ d): 'acceleration' only ('input' is for plants of n > 1 joints); write "
+                    "an input disturbance as b times it")
+
 
 @functools.lru_cache(maxsize=64)
 def reference_texts(source: str, names: tuple[str, ...] = ()) -> tuple[str, str, str]:

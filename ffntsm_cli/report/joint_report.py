@@ -111,8 +111,10 @@ def table_rows(experiment, joints, rows, assumption: str):
             "mode": m.mode, "norm": m.norm, "bound_formula": row.get("bound_formula"),
             "assumption": why})
         window = m.window or (0.0, experiment.simulation.t_final)
+        sim = experiment.simulation
         common = {"effort_definition": m.effort, "sample_step": m.sample_step or
-                  experiment.simulation.dt, "window_start": window[0], "window_end": window[1]}
+                  sim.dt * sim.record_every, "window_start": window[0],
+                  "window_end": window[1]}
         for name in (*input_names(n), "sum"):
             sfx = "" if name == "sum" else f"_{name}"
             t3.append({**head, "input": name, "tv": row.get(f"tv{sfx}"),

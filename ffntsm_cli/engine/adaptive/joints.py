@@ -242,9 +242,10 @@ def simulate_joints_adaptive(plant, vlaw: VectorLaw, references, x0,
                           "control_update must be continuous")
     loop = JointClosedLoop(plant, vlaw, references, disturbance)
     y0 = _states(plant, x0)
-    n_rec = o.steps + 1
+    n_rec = o.steps // o.record_every + 1  # the grid k dt record_every
     res, rec = integrate(loop, y0, o.steps * o.dt, rtol=o.rtol, atol=o.atol,
-                         max_step=o.max_step, grid=(o.dt, n_rec), max_steps=o.max_steps,
+                         max_step=o.max_step, grid=(o.dt * o.record_every, n_rec),
+                         max_steps=o.max_steps,
                          sliding=o.sliding, progress=progress)
     failed = np.flatnonzero(res.failed)
     if failed.size:
