@@ -81,7 +81,10 @@ controllers:
 simulation: {{dt: 0.001, t_final: 4, control_update: continuous}}
 output: {{figures: {{}}}}
 """)
-    res = _ffntsm(plugin_env, "run", cfg, "--out", tmp_path / "d")
+    # the numpy loop: the closed form does not depend on the engine, and the plugin's
+    # compiled path is test_plugin_is_listed_and_its_compare_config_runs's (a kernel of
+    # this law on this plant would be compiled for this test alone, issue 15)
+    res = _ffntsm({**plugin_env, "FFNTSM_ENGINE": "numpy"}, "run", cfg, "--out", tmp_path / "d")
     assert res.returncode == 0, res.stderr
     data = np.genfromtxt(tmp_path / "d" / "timeseries" / "smc.csv", delimiter=",", names=True)
     np.testing.assert_allclose(data["e1"], e10 * np.exp(-c * data["t"]), rtol=1e-9, atol=1e-14)
@@ -133,7 +136,9 @@ controllers: [{{type: open_loop, label: free}}]
 simulation: {{dt: 0.001, t_final: 6}}
 output: {{figures: {{}}}}
 """)
-    res = _ffntsm(plugin_env, "run", cfg, "--out", tmp_path / "f")
+    # the numpy loop, as in the decay test above; the plant plugin's compiled path is
+    # test_plant_plugin_regulate_config_runs_and_leaving_the_stroke_is_reported's
+    res = _ffntsm({**plugin_env, "FFNTSM_ENGINE": "numpy"}, "run", cfg, "--out", tmp_path / "f")
     assert res.returncode == 0, res.stderr
     data = np.genfromtxt(tmp_path / "f" / "timeseries" / "free.csv", delimiter=",", names=True)
     w = math.sqrt(k / m)

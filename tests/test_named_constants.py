@@ -18,6 +18,10 @@ from tests.test_kernels import PEND, SIN_REF, controller
 OPTS = dict(dt=1e-3, t_final=1.5)
 VALUES = (0.5, 1.0, 1.5, 3.0)
 X0 = np.array([[0.3, -0.2]] * len(VALUES))
+#: The literal runs, the truth of both engines' batches, on the numpy loop: on the kernel each
+#: literal would be a kernel of its own, compiled for this comparison alone (issue 15); that a
+#: literal disturbance's kernel equals the numpy loop is tests/test_kernels.py's.
+LITERAL = SimulationOptions(engine="numpy", **OPTS)
 
 
 def _literal(text: str, name: str, value: float) -> str:
@@ -34,7 +38,7 @@ def test_disturbance_constant_per_trajectory_equals_literal_runs(engine):
     opts = SimulationOptions(engine=engine, **OPTS)
     batch = simulate(PEND, ctrl, SIN_REF, dist, X0, opts, parameters=block)
     for i, v in enumerate(VALUES):
-        one = simulate(PEND, ctrl, SIN_REF, Disturbance(_literal(text, "D", v)), X0[i], opts)
+        one = simulate(PEND, ctrl, SIN_REF, Disturbance(_literal(text, "D", v)), X0[i], LITERAL)
         for name in ("x1", "x2", "u"):
             np.testing.assert_allclose(batch.column(name, i), one.column(name), rtol=1e-9,
                                        atol=1e-12)
@@ -78,7 +82,7 @@ def test_reference_constant_per_trajectory_equals_literal_runs(engine):
     batch = simulate(PEND, ctrl, ref, dist, X0[:3], opts, parameters=block)
     for i, v in enumerate(values):
         one = simulate(PEND, ctrl, Reference(_literal(text, "A", v)), Disturbance("0.1*sin(t)"),
-                       X0[i], opts)
+                       X0[i], LITERAL)
         for name in ("x1", "e1", "u"):
             np.testing.assert_allclose(batch.column(name, i), one.column(name), rtol=1e-9,
                                        atol=1e-12)

@@ -240,11 +240,13 @@ def test_engine_v_converges_to_minus_a_constant_disturbance():
     ``s_(k+1) - s_k = dt (-k1 |s_k|^(1/2) sign(s_k) + v_k + d) + O(c dt^2)`` (the double
     integrator with ``u`` held) bounds ``|v + d|`` by ``2 S / dt + k1 S^(1/2) < 2 k1^2 dt``:
     ``v`` converges to ``-d`` at first order in ``dt`` (the error shrinks tenfold with
-    ``dt``). Measured: ``|v + d| <= k2 dt``."""
+    ``dt``). Measured: ``|v + d| <= k2 dt``. On the numpy loop: each constant would be a
+    kernel compiled for this test alone (issue 15); test_kernel_and_numpy_paths_agree checks
+    that the kernel runs the same loop."""
     for d in (0.7, -2.0):
         err = {}
         for dt in (1e-3, 1e-4):
-            t, s, v, _ = _engine(dt, 2.0, d=str(d))
+            t, s, v, _ = _engine(dt, 2.0, d=str(d), engine="numpy")
             late = t > 1.0
             assert np.max(np.abs(s[late])) <= _cycle_level(dt)
             err[dt] = np.max(np.abs(v[late] + d))
