@@ -207,3 +207,48 @@ def test_a_singular_gain_at_a_continuous_stage_is_the_same_fault_in_both_engines
     assert "input gain B(q) singular" in str(a) and "input gain B(q) singular" in str(b)
     assert a.t == b.t and 0.0 < a.t < 1.0
     assert str(a) == str(b)  # the same stage, state and words
+
+
+# ---------------------------------------------------------------------------------------------
+# discrete controller states (super_twisting_discrete): v on the control sample clock
+
+STD = {**ST, "type": "super_twisting_discrete", "label": "std"}
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_decoupled_plant_is_the_single_joint_discrete_super_twisting_joint_by_joint(method):
+    vlaw = joint_controllers(STD, TwoPendulums(TwoPendulumsParams()).joints)
+    assert vlaw.discrete_names == ("v",) and vlaw.nz == 0 and vlaw.nzd == 1
+    tr, ones = decoupled_runs(vlaw, options(2.0, method=method))
+    assert set(tr.state) == {"v"} and tr.state["v"].shape == tr.q.shape
+    assert_joint_by_joint(tr, ones, states=("v",))
+    assert np.abs(tr.state["v"]).max() > 0.1
+
+
+def test_discrete_super_twisting_is_the_sampled_one_on_the_arm():
+    """Every step a sample: ``v_{k+1} = v_k + dt (-k2 sign s_k)`` is the sampled
+    super-twisting's held derivative, the same operations (bit for bit); with a control period
+    of five steps the sampled one adds ``dt (-k2 sign s_m)`` five times where the discrete one
+    adds ``5 dt (-k2 sign s_m)`` once: equal to rounding. The compiled engine, which does not
+    carry discrete states, leaves them to the numpy loop and says so."""
+    from dataclasses import replace
+
+    from ffntsm_cli.engine.joint_realistic import simulate_joints_realistic
+
+    _, refs, dist = arm_setup()
+    x0 = [[1.0, -0.5, 0.5, 0.0], [0.2, 0.3, -0.1, 0.4]]
+    cont, disc = (joint_controllers(c, ARM.joints) for c in (ST, STD))
+    o = options(2.0)
+    a, b = (simulate_joints(ARM, v, refs, x0, o, dist) for v in (cont, disc))
+    for f in ("q", "dq", "u", "s"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    assert np.array_equal(a.state["v"], b.state["v"])
+    o5 = replace(o, control_steps=5)
+    a, b = (simulate_joints_realistic(ARM, v, refs, x0, o5, dist) for v in (cont, disc))
+    assert np.max(np.abs(a.q - b.q)) <= 1e-9 * np.ptp(a.q)
+    samples = slice(0, None, 5)  # v at the samples (the sampled one's moves between them)
+    assert np.max(np.abs(a.state["v"][samples] - b.state["v"][samples])) <= 1e-9
+    assert not np.array_equal(a.state["v"], b.state["v"])  # held between samples
+    k = simulate_joints_compiled(ARM, disc, refs, x0, replace(o, engine="auto",
+                                                                record=True), dist)
+    assert k.info["engine"] == "numpy" and "discrete" in k.info["engine_note"]

@@ -238,10 +238,6 @@ def resolve_controller(entry: dict, index: int, joints) -> tuple[dict | None, li
         return None, problems
     controller = registry.create(registry.CONTROLLERS, model.model_validate(
         {k: (v[0] if isinstance(v, list) else v) for k, v in entry.items()}))
-    if controller.discrete_state_names:
-        return None, [(base + ("type",), f"{name} has discrete controller states "
-                       f"({', '.join(controller.discrete_state_names)}): not supported on n "
-                       f"joints yet")]
     if controller.kernel() is None:
         return None, [(base + ("type",), f"{name} has no pure law: not supported on n joints")]
     resolved = {}

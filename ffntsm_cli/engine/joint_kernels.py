@@ -115,8 +115,7 @@ def _plant_source(n: int, joints, dist, nz: int = 0, enters: str = "acceleration
     ``summary_start_all`` and ``summary_update_all`` for ``n`` joints, written out joint by
     joint (module docstring of :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed
     texts, or None (zero); ``nz``: the law's controller states per joint (0: stateless);
-    ``enters``: ``input`` makes ``dist_into`` write ``B d`` (summed in joint order, as
-    :class:`ffntsm_cli.model.joint_signals.InputDisturbance`)."""
+    ``enters``: ``input`` makes ``dist_into`` write ``B d`` (as ``InputDisturbance``)."""
     qs = ", ".join([f"q[{j}]" for j in range(n)] + [f"dq[{j}]" for j in range(n)])
     lines = ['@njit(error_model="numpy")', "def terms_into(p, t, q, dq, F, B):",
              f"    o = terms(p, t, {qs})"]
@@ -214,6 +213,8 @@ def plan(plant, vlaw, disturbance=None):
     Need`), without building it, or ``(None, why)``."""
     if not jit.numba_available():
         return None, "numba is not installed (or FFNTSM_ENGINE=numpy)"
+    if vlaw.nzd:  # not carried by the compiled n-joint engine
+        return None, "discrete controller states: the numpy n-joint loop runs them"
     texts, why = _printed(disturbance, tuple(plant.joints))
     if why is not None:
         return None, why
@@ -282,8 +283,7 @@ def execute(module, LP, P, x0, ref, dt, n, scheme, record, threshold, selection,
     ref_half : tuple of 3 ndarray, optional
         The references at ``(k + 1/2) dt``, for ``RK4_CONTINUOUS`` (default ``ref``).
     every : int
-        Record (or summarise) every ``every``-th step (``simulation.record_every``);
-        ``selection`` counts recorded samples.
+        Record (or summarise) every ``every``-th step; ``selection`` counts recorded samples.
 
     Returns
     -------

@@ -238,9 +238,11 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
     K = steps + 1
     keys = ("q", "dq", "e1", "e2", "s", "u", "ua") + (("qm", "dqm") if sensor else ())
     rec = {k: np.full((K, N, n), np.nan) for k in keys}
-    nz = vlaw.nz
+    nz, nzd = vlaw.nz, vlaw.nzd
     z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
-    rec_z = np.full((K, N, n, nz), np.nan)
+    zd = np.broadcast_to(vlaw.zd0, (N, n, nzd)).copy() if nzd else None
+    zn = zd  # the discrete state of the next sample
+    rec_z = np.full((K, N, n, nz + nzd), np.nan)
     fail, check = fault_handlers(plant, vlaw.label, N, faults)
 
     def fail_at(t, a, b, mask, why):
@@ -270,7 +272,11 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
                 Fl, Bl = (F, B) if model is None and sensor is None else \
                     nominal.drift_gain(ym1, ym2)
                 args = (vlaw, t, ym1, ym2, r[:, k], dr[:, k], ddr[:, k], Fl, Bl)
-                if nz:
+                if nzd:  # the update of the previous sample takes effect; T = h
+                    zd, zc = zn, z if nz else np.zeros((N, n, 0))
+                    u, s, pivot, det, dz, zn = vector_control(*args, zc, zd, h)
+                    dz = dz if nz else None
+                elif nz:
                     u, s, pivot, det, dz = vector_control(*args, z)
                 else:
                     u, s, pivot, det = vector_control(*args)
@@ -286,14 +292,17 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
             if sensor is not None:
                 rec["qm"][k], rec["dqm"][k] = ym1, ym2
             if nz:
-                rec_z[k] = z
+                rec_z[k, ..., :nz] = z
+            if nzd:
+                rec_z[k, ..., nz:] = zd
             if k == steps:
                 break
             y1, y2 = held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, ua)
             if nz:
                 z = z + dt * dz  # dz held with u, as in the one-joint loop
             check(t + dt, y1, y2, zeros)
-    state = {name: rec_z[..., c] for c, name in enumerate(vlaw.state_names)}
+    state = {name: rec_z[..., c]
+             for c, name in enumerate((*vlaw.state_names, *vlaw.discrete_names))}
     measured = {} if sensor is None else {"q": rec["qm"], "dq": rec["dqm"]}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
                            rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],

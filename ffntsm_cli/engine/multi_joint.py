@@ -231,37 +231,30 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
     y1, y2 = x0[:, :n].copy(), x0[:, n:].copy()
     K = steps + 1
     rec = {k: np.full((K, N, n), np.nan) for k in ("q", "dq", "e1", "e2", "s", "u")}
-    nz = vlaw.nz
+    nz, nzd = vlaw.nz, vlaw.nzd
     z = np.broadcast_to(vlaw.z0, (N, n, nz)).copy() if nz else None
-    rec_z = np.full((K, N, n, nz), np.nan)
+    zd = np.broadcast_to(vlaw.zd0, (N, n, nzd)).copy() if nzd else None
+    zn = zd  # the discrete state of the next sample: every step is a sample here
+    rec_z = np.full((K, N, n, nz + nzd), np.nan)
     fail, check = fault_handlers(plant, vlaw.label, N, faults)
-
-    def control(t, a, b, rk, drk, ddrk, zs):
-        """``(F, B, u, s, dz)`` at ``(t, q, q', z)``; a singular ``B`` is a fault."""
-        F, B = plant.drift_gain(a, b)
-        Fl, Bl = (F, B) if model is None else model.drift_gain(a, b)
-        dz = None
-        if nz:
-            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl, zs)
-        else:
-            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl)
-        singular_check(Bl, pivot, det, lambda mask, why: fail(
-            np.full(N, GAIN_VANISHED), t, a, b, mask, why), model is not None)
-        return F, B, u, s, dz
+    control = law_at(plant, vlaw, model, fail, N, dt)
 
     check(0.0, y1, y2, np.zeros_like(y1))
     with np.errstate(all="ignore"):
         for k in range(steps + 1):
             t = k * dt
             rk, drk, ddrk = r[:, k], dr[:, k], ddr[:, k]
-            F, B, u, s, dz = control(t, y1, y2, rk, drk, ddrk, z)
+            zd = zn  # the update of the previous sample takes effect
+            F, B, u, s, dz, zn = control(t, y1, y2, rk, drk, ddrk, z, zd)
             g1, g2 = y2, _accel(F, B, u, dist(t, y1, y2))
             check(t, y1, g1, u)
             rec["q"][k], rec["dq"][k] = y1, g1
             rec["e1"][k], rec["e2"][k] = y1 - rk, g1 - drk
             rec["s"][k], rec["u"][k] = s, u
             if nz:
-                rec_z[k] = z
+                rec_z[k, ..., :nz] = z
+            if nzd:
+                rec_z[k, ..., nz:] = zd
             if k == steps:
                 break
             h = 0.5 * dt
@@ -274,26 +267,55 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
                 half = rh[:, k], drh[:, k], ddrh[:, k]
                 s1, s2 = y1 + h * g1, y2 + h * g2
                 zs = z + h * dz if nz else None
-                F, B, ub, _, dzb = control(th, s1, s2, *half, zs)
+                F, B, ub, _, dzb, _ = control(th, s1, s2, *half, zs, zd)
                 b1, b2 = s2, _accel(F, B, ub, dist(th, s1, s2))
                 s1, s2 = y1 + h * b1, y2 + h * b2
                 zs = z + h * dzb if nz else None
-                F, B, uc, _, dzc = control(th, s1, s2, *half, zs)
+                F, B, uc, _, dzc, _ = control(th, s1, s2, *half, zs, zd)
                 c1, c2 = s2, _accel(F, B, uc, dist(th, s1, s2))
                 s1, s2 = y1 + dt * c1, y2 + dt * c2
                 zs = z + dt * dzc if nz else None
-                F, B, ud, _, dzd = control(t + dt, s1, s2, r[:, k + 1], dr[:, k + 1],
-                                           ddr[:, k + 1], zs)
+                F, B, ud, _, dzd, _ = control(t + dt, s1, s2, r[:, k + 1], dr[:, k + 1],
+                                              ddr[:, k + 1], zs, zd)
                 d1, d2 = s2, _accel(F, B, ud, dist(t + dt, s1, s2))
                 y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
                           y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
                 if nz:
                     z = z + dt / 6 * (dz + 2 * dzb + 2 * dzc + dzd)
             check(t + dt, y1, y2, np.zeros_like(y1))
-    state = {name: rec_z[..., c] for c, name in enumerate(vlaw.state_names)}
+    state = {name: rec_z[..., c]
+             for c, name in enumerate((*vlaw.state_names, *vlaw.discrete_names))}
     return JointTrajectory(vlaw.label, tuple(plant.joints), np.arange(K) * dt, rec["q"],
                            rec["dq"], r.T.copy(), rec["e1"], rec["e2"], rec["s"], rec["u"],
                            state).every(options.record_every)
+
+
+def law_at(plant, vlaw: VectorLaw, model, fail, N: int, ts: float):
+    """``control(t, q, q', r, r', r'', z, zd) -> (F, B, u, s, dz, zn)``: the plant's ``F, B``
+    and the law on the terms it knows (``model``'s, or the plant's) at one point, ``dz`` the
+    continuous states' derivatives (None without), ``zn`` the discrete states of the next
+    sample (None without; ``ts`` the control period); a singular ``B`` the law knows is a
+    fault (``fail``)."""
+    nz, nzd = vlaw.nz, vlaw.nzd
+
+    def control(t, a, b, rk, drk, ddrk, zs, zds):
+        F, B = plant.drift_gain(a, b)
+        Fl, Bl = (F, B) if model is None else model.drift_gain(a, b)
+        dz = zn = None
+        if nzd:
+            zc = zs if nz else np.zeros((a.shape[0], a.shape[1], 0))
+            u, s, pivot, det, dz, zn = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl,
+                                                      zc, zds, ts)
+            dz = dz if nz else None
+        elif nz:
+            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl, zs)
+        else:
+            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl)
+        singular_check(Bl, pivot, det, lambda mask, why: fail(
+            np.full(N, GAIN_VANISHED), t, a, b, mask, why), model is not None)
+        return F, B, u, s, dz, zn
+
+    return control
 
 
 def held_step(plant, dist, scheme, t, dt, y1, y2, g1, g2, u):

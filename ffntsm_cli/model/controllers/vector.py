@@ -47,6 +47,13 @@ class VectorLaw:
         stateless law); a stateful law is ``law(..., f, b, z) -> (u, s, dz)`` on each joint.
     z0 : ndarray, shape (n, nz)
         Row ``i``: joint ``i``'s initial controller state (:meth:`Controller.initial_state`).
+    discrete_names : tuple of str
+        The law's discrete states per joint (``("v",)`` for ``super_twisting_discrete``),
+        updated at each control sample; such a law is ``law(..., f, b, z, zd, ts) -> (u, s,
+        dz, zn)`` on each joint (:func:`ffntsm_cli.engine.steps.point`).
+    zd0 : ndarray, shape (n, nzd)
+        Row ``i``: joint ``i``'s discrete state at the first sample
+        (:meth:`Controller.initial_discrete_state`).
     """
 
     label: str
@@ -55,6 +62,8 @@ class VectorLaw:
     controllers: tuple
     state_names: tuple = ()
     z0: np.ndarray | None = None
+    discrete_names: tuple = ()
+    zd0: np.ndarray | None = None
 
     @property
     def dof(self) -> int:
@@ -65,6 +74,11 @@ class VectorLaw:
     def nz(self) -> int:
         """Number of controller states per joint (0 for a stateless law)."""
         return len(self.state_names)
+
+    @property
+    def nzd(self) -> int:
+        """Number of discrete controller states per joint (0 without)."""
+        return len(self.discrete_names)
 
 
 def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
@@ -118,10 +132,6 @@ def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
             raise ConfigError(f"{where}.{field}{index} ({joint}): {err['msg']}") from None
         per_joint.append(registry.create(registry.CONTROLLERS, params))
     first = per_joint[0]
-    if first.discrete_state_names:
-        raise ConfigError(f"{where}.type: {name} has discrete controller states "
-                          f"({', '.join(first.discrete_state_names)}); not supported on n "
-                          f"joints yet")
     kernels = [c.kernel() for c in per_joint]
     if kernels[0] is None:
         raise ConfigError(f"{where}.type: {name} has no pure law; n joints need one")
@@ -129,10 +139,14 @@ def joint_controllers(config: dict, joints: tuple[str, ...]) -> VectorLaw:
     names = tuple(first.state_names)
     z0 = np.array([c.initial_state() if names else [] for c in per_joint],
                   dtype=np.float64).reshape(n, len(names))
-    return VectorLaw(first.label, kernels[0].law, rows, tuple(per_joint), names, z0)
+    dnames = tuple(first.discrete_state_names)
+    zd0 = np.array([c.initial_discrete_state() if dnames else [] for c in per_joint],
+                   dtype=np.float64).reshape(n, len(dnames))
+    return VectorLaw(first.label, kernels[0].law, rows, tuple(per_joint), names, z0, dnames,
+                     zd0)
 
 
-def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, z=None):
+def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, z=None, zd=None, ts=0.0):
     """Each joint's scalar law with ``f = F_i``, ``b = 1``: ``v_i = -[F_i - q''_di +
     bracket_i]`` and the surfaces ``s_i`` (and, for a stateful law, the derivatives ``dz`` of
     each joint's controller state).
@@ -151,16 +165,23 @@ def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, z=None):
     z : ndarray, shape (N, n, nz), optional
         The controller states (a stateful law only): joint ``i``'s law gets the tuple
         ``(z[:, i, 0], ..., z[:, i, nz - 1])``, as the one-joint engine passes ``z``.
+    zd : ndarray, shape (N, n, nzd), optional
+        The discrete states at this sample (a law with discrete states only, with ``z``, of
+        shape ``(N, n, 0)`` when it has no continuous ones), and ``ts`` the control period:
+        joint ``i``'s law gets ``(z_i, zd_i, ts)`` as the one-joint engine passes them.
 
     Returns
     -------
     v, s : ndarray, shape (N, n)
     dz : ndarray, shape (N, n, nz)
         Only when ``z`` is given: each joint's ``dz`` from its law.
+    zn : ndarray, shape (N, n, nzd)
+        Only when ``zd`` is given: each joint's discrete state of the next sample.
     """
     N, n = q.shape
     v, s = np.empty((N, n)), np.empty((N, n))
     dz = None if z is None else np.empty(z.shape)
+    zn = None if zd is None else np.empty(zd.shape)
     for i in range(n):
         x1, x2 = q[:, i], dq[:, i]
         args = (vlaw.params[i], t, x1, x2, x1 - r[i], x2 - dr[i], r[i], dr[i], ddr[i],
@@ -168,11 +189,20 @@ def joint_brackets(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, z=None):
         if z is None:
             ui, si = vlaw.law(*args)
         else:
-            ui, si, dzi = vlaw.law(*args, tuple(z[:, i, c] for c in range(z.shape[2])))
+            zi = tuple(z[:, i, c] for c in range(z.shape[2]))
+            if zd is None:
+                ui, si, dzi = vlaw.law(*args, zi)
+            else:
+                ui, si, dzi, zni = vlaw.law(*args, zi, tuple(zd[:, i, c]
+                                                             for c in range(zd.shape[2])), ts)
+                for c in range(zd.shape[2]):
+                    zn[:, i, c] = zni[c]
             for c in range(z.shape[2]):
                 dz[:, i, c] = dzi[c]
         v[:, i], s[:, i] = ui, si
-    return (v, s) if z is None else (v, s, dz)
+    if z is None:
+        return v, s
+    return (v, s, dz) if zd is None else (v, s, dz, zn)
 
 
 def solve(B, v):
@@ -227,13 +257,13 @@ def _solve(A, x):
     return u, pivot, sign * np.prod(A[:, range(n), range(n)], axis=1)
 
 
-def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None):
+def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None, zd=None, ts=0.0):
     """Eq. (33) in vector form: ``u = -B^-1 [F - q''_d + bracket]``.
 
     Parameters
     ----------
     vlaw : VectorLaw
-    t, q, dq, r, dr, ddr, F, z
+    t, q, dq, r, dr, ddr, F, z, zd, ts
         As :func:`joint_brackets`.
     B : ndarray, shape (N, n, n)
         The input gain the law knows.
@@ -246,11 +276,13 @@ def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None):
         :func:`solve`'s smallest pivot and ``det B``.
     dz : ndarray, shape (N, n, nz)
         Only when ``z`` is given (:func:`joint_brackets`).
+    zn : ndarray, shape (N, n, nzd)
+        Only when ``zd`` is given (:func:`joint_brackets`).
     """
     if z is None:
         v, s = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F)
         u, pivot, det = solve(B, v)
         return u, s, pivot, det
-    v, s, dz = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F, z)
+    v, s, *more = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F, z, zd, ts)
     u, pivot, det = solve(B, v)
-    return u, s, pivot, det, dz
+    return (u, s, pivot, det, *more)
