@@ -66,14 +66,20 @@ def _csv(path):
         return list(csv.DictReader(fh))
 
 
-def test_each_row_is_the_run_of_its_sample(tmp_path):
-    res = run_experiment(copy.deepcopy(ARM), out=tmp_path / "run")
+@pytest.mark.parametrize("enters", [None, "input"])
+def test_each_row_is_the_run_of_its_sample(tmp_path, enters):
+    """With ``disturbance_enters: input`` the torque goes through each sample's own ``B``
+    (the drawn arm's), as in the run of that sample alone."""
+    study = copy.deepcopy(ARM)
+    if enters:
+        study["disturbance_enters"] = enters
+    res = run_experiment(copy.deepcopy(study), out=tmp_path / "run")
     rows = _csv(tmp_path / "run" / "robustness.csv")
     summary = _csv(tmp_path / "run" / "robustness_summary.csv")
     assert len(rows) == 4 and summary[0]["samples"] == "4"
     assert res.robustness.info["samples"] == 4
     for row in rows:
-        doc = copy.deepcopy(ARM)
+        doc = copy.deepcopy(study)
         del doc["uncertainty"]
         doc["model"] = dict(doc["plant"])  # the controllers keep the file's plant
         doc["plant"]["m2"] = float(row["plant.m2"])
