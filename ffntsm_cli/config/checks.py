@@ -226,15 +226,9 @@ def bandwidth_problems(experiment) -> list[tuple[tuple, str]]:
     return [(("sensor", "bandwidth", state), f"must be below the Nyquist frequency of the "
                                              f"control samples, {nyquist:g} Hz (period "
                                              f"{period:g} s), got {f:g}")
-            for state, f in zip(("x1", "x2"), _corner_frequencies(sensor.bandwidth),
-                                strict=True)
+            # the corner frequency on x1 and on x2, the largest over the joints
+            for state, f in zip(("x1", "x2"), sensor.bandwidth.largest(), strict=True)
             if f >= nyquist]
-
-
-def _corner_frequencies(bandwidth) -> tuple[float, float]:
-    """The corner frequency on ``x1`` and on ``x2``: of the one joint, or the largest over the
-    joints of an n-joint sensor (``JointPerState``)."""
-    return bandwidth.largest() if hasattr(bandwidth, "largest") else bandwidth.pair()
 
 
 def _estimator_problems(experiment) -> list[tuple[tuple, str]]:

@@ -43,6 +43,11 @@ class PerState(Strict):
         """``(x1, x2)``."""
         return float(self.x1), float(self.x2)
 
+    def largest(self) -> tuple[float, float]:
+        """The largest value over the joints on ``x1`` and on ``x2``: of the one joint,
+        :meth:`pair` (the n-joint ``JointPerState.largest`` has the same meaning)."""
+        return self.pair()
+
 
 def _as_map(v):
     if isinstance(v, (list, tuple)):
