@@ -143,8 +143,8 @@ def test_maps_by_joint_name_resolve_to_the_lists():
 @pytest.mark.parametrize("change, where", [
     ({"initial_state": {"x1": 1.0, "x2": 0.5}},
      "initial_state.x1 = 1.0: one value for the 2 joints"),
-    ({"cases": [{"name": "a", "plant": {"m1": 2.0}}]},
-     "cases: not supported for plants of n > 1 joints"),
+    ({"cases": [{"name": "a", "plant": {"m1": 2.0}}]},  # a case has a label
+     "cases[0].name: unknown field"),
     ({"metrics": {"threshold": [0.1, 0.1, 0.1]}}, "metrics.threshold: 3 values for the 2 joints"),
     ({"controllers": [{"type": "proposed", "label": "p", "switching": ["sign", "smooth"]}]},
      "controllers[0].switching: chooses the law"),
@@ -318,3 +318,44 @@ def test_record_every_coarsens_the_record_and_the_metrics_as_for_one_joint(tmp_p
     assert math.isclose(float(m4["tv"]), tv, rel_tol=1e-9)
     assert not math.isclose(float(m1["tv"]), float(m4["tv"]), rel_tol=1e-6)
     assert _csv(runs[4] / "table3.csv")[0]["sample_step"] == "0.004"
+
+
+def test_cases_run_every_controller_on_every_case_plant(tmp_path, monkeypatch):
+    """``cases:`` on an arm: each run, labelled ``<case>.<controller>``, is the file run alone
+    with that case's plant (its metrics to the bit: the same numpy loop and operations)."""
+    monkeypatch.setenv("FFNTSM_ENGINE", "numpy")  # the closed loop is tested elsewhere
+    doc = {**ARM, "simulation": {"dt": 0.001, "t_final": 1.0},
+           "cases": [{"label": "light", "plant": {"m2": 0.5}},
+                     {"label": "heavy", "note": "a payload", "plant": {"m2": 2.0}}]}
+    cfg = tmp_path / "cases.yaml"
+    cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    res = CliRunner().invoke(app, ["run", str(cfg), "--out", str(tmp_path / "run")])
+    assert res.exit_code == 0, res.output
+    rows = {r["label"]: r for r in _csv(tmp_path / "run" / "metrics.csv")}
+    assert list(rows) == ["light.proposed", "light.li", "heavy.proposed", "heavy.li"]
+    assert (tmp_path / "run" / "timeseries" / "heavy.li.csv").is_file()
+    for case, m2 in (("light", 0.5), ("heavy", 2.0)):
+        alone = {k: v for k, v in doc.items() if k != "cases"}
+        alone["plant"] = {**ARM["plant"], "m2": m2}
+        for one in run_experiment(alone, write=False).rows:
+            row = rows[f"{case}.{one['label']}"]
+            assert row["controller"] == one["controller"] and row["status"] == "ok"
+            for key in ("iae", "tv", "convergence_time_q2", "tv_u1", "max_abs_u"):
+                a, b = float(row[key]), one[key]
+                assert a == b or (math.isnan(a) and math.isnan(b)), (case, key)
+    assert rows["light.li"]["iae"] != rows["heavy.li"]["iae"]
+    again, _ = load_experiment(tmp_path / "run" / "config.resolved.yaml")
+    assert [c.label for c in again.cases] == ["light", "heavy"]
+
+
+@pytest.mark.parametrize("change, where", [
+    ({"cases": [{"label": "a", "plant": {"m2": -1}}]}, "cases[0].plant.m2"),
+    ({"cases": [{"label": "a"}, {"label": "a"}]}, "cases[1].label"),
+    ({"cases": [{"label": "a", "plant": {"type": "quadrotor_attitude"}}]},
+     "cases[0].plant.type"),
+    ({"cases": [{"label": "a"}], "evidence": {"n": 10}}, "evidence"),
+])
+def test_bad_cases_are_one_line_naming_the_field(change, where):
+    with pytest.raises(ConfigError) as err:
+        load_experiment({**ARM, **change})
+    assert f" {where}" in str(err.value) or str(err.value).startswith(where), str(err.value)

@@ -12,13 +12,16 @@ joint_metrics`, and the files from :mod:`ffntsm_cli.report.joint_report`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from ffntsm_cli.app.cases import run_label
 from ffntsm_cli.config import resolved_yaml
+from ffntsm_cli.config.joint_cases import case_experiments
 from ffntsm_cli.config.joint_realism import is_realistic, run_arguments
 from ffntsm_cli.engine import compile_ahead
 from ffntsm_cli.engine.adaptive.joints import simulate_joints_adaptive
@@ -94,9 +97,12 @@ def joint_columns(joints) -> list[str]:
     return METRIC_COLUMNS + joint_metric_columns(joints)
 
 
-def joint_row(experiment, vlaw, joints, traj=None, error=None) -> dict:
-    """One row of an n-joint metrics.csv (a failed run: NaN metrics and the error)."""
-    entry = next(c for c in experiment.controllers if c["label"] == vlaw.label)
+def joint_row(experiment, vlaw, joints, traj=None, error=None, entry_label=None) -> dict:
+    """One row of an n-joint metrics.csv (a failed run: NaN metrics and the error);
+    ``entry_label``: the controller's label in the file when the run's differs (a case's
+    ``<case>.<controller>``)."""
+    entry_label = vlaw.label if entry_label is None else entry_label
+    entry = next(c for c in experiment.controllers if c["label"] == entry_label)
     t_max, formula = joint_bounds(vlaw)
     finite = [x for x in t_max if math.isfinite(x)]
     row = {"label": vlaw.label, "controller": entry["type"], "source": entry.get("source"),
@@ -157,16 +163,22 @@ def execute_joint(experiment, progress=None):
         :class:`JointBuilt`; label -> :class:`~ffntsm_cli.engine.multi_joint.
         JointTrajectory`; label -> error; label -> seconds; one metrics row per controller.
     """
-    built = build_joint(experiment)
     x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
     realistic, options, kwargs = run_setup(experiment)
     trajs, failures, timings, rows = {}, {}, {}, []
     adaptive = options.method == "adaptive"
+    runs = []  # (the case's experiment, its plugins, the law, the run's label): cases x laws
+    for case, exp in case_experiments(experiment):
+        built = build_joint(exp)
+        runs += [(exp, built, vlaw, vlaw.label if case is None else
+                  run_label(case, vlaw.label)) for vlaw in built.laws]
     needs = [] if realistic or adaptive else [  # numpy loops for those: no kernel
-        kernel_need(built.plant, vlaw, built.references, x0, options, built.disturbance)
-        for vlaw in built.laws]
+        kernel_need(b.plant, vlaw, b.references, x0, options, b.disturbance)
+        for _, b, vlaw, _ in runs]
     with compile_ahead.ahead(needs):  # the missing kernels compiled in child processes
-        for vlaw in built.laws:
+        for exp, built, law, label in runs:
+            _, options, kwargs = run_setup(exp)  # the case's plant (and model) in kwargs
+            vlaw = law if label == law.label else dataclasses.replace(law, label=label)
             start = time.perf_counter()
             if progress:
                 progress(vlaw.label, 0.0)
@@ -180,14 +192,15 @@ def execute_joint(experiment, progress=None):
                     tr = run(built.plant, vlaw, built.references, x0, options,
                              built.disturbance)
                 trajs[vlaw.label] = tr
-                rows.append(joint_row(experiment, vlaw, built.joints, tr))
+                rows.append(joint_row(exp, vlaw, built.joints, tr, entry_label=law.label))
             except SimulationError as exc:
                 failures[vlaw.label] = exc
-                rows.append(joint_row(experiment, vlaw, built.joints, error=exc))
+                rows.append(joint_row(exp, vlaw, built.joints, error=exc,
+                                      entry_label=law.label))
             if progress:
                 progress(vlaw.label, 1.0)
             timings[vlaw.label] = round(time.perf_counter() - start, 3)
-    return built, trajs, failures, timings, rows
+    return runs[0][1], trajs, failures, timings, rows
 
 
 def write_joint_outputs(tmp, experiment, built: JointBuilt, trajs, rows) -> None:

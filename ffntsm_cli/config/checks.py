@@ -13,28 +13,37 @@ from pydantic import ValidationError
 from ffntsm_cli.model import registry
 
 
-def _case_problems(experiment) -> list[tuple[tuple, str]]:
-    """Every case's label, plant fields and initial state (in the case's plant's region)."""
-    problems, seen = [], set()
+def case_plants(experiment) -> tuple[list, list[tuple[tuple, str]]]:
+    """``(plants, problems)``: each case's plant (None where its fields are refused) and the
+    problems of the labels (unique) and of the plant fields (the type unchanged, the fields
+    the plant takes), at their paths; one joint and n joints alike."""
+    plants, problems, seen = [], [], set()
     for i, case in enumerate(experiment.cases or []):
         if case.label in seen:
             problems.append((("cases", i, "label"), f"case labels must be unique; "
                                                    f"{case.label!r} repeats"))
         seen.add(case.label)
+        plants.append(None)
         if case.plant.get("type", experiment.plant.type) != experiment.plant.type:
             problems.append((("cases", i, "plant", "type"),
                              "a case cannot change the plant type"))
             continue
         try:
-            plant = registry.create(registry.PLANTS, case.plant_config(experiment.plant))
+            plants[-1] = registry.create(registry.PLANTS, case.plant_config(experiment.plant))
         except ValidationError as exc:
             for err in exc.errors(include_url=False):
                 msg = ("unknown field (not allowed here)" if err["type"] == "extra_forbidden"
                        else err["msg"].removeprefix("Value error, "))
                 problems.append((("cases", i, "plant", *err["loc"]), msg))
-            continue
-        msg = plant.validate_initial_state(experiment.initial_state.x1,
-                                           experiment.initial_state.x2)
+    return plants, problems
+
+
+def _case_problems(experiment) -> list[tuple[tuple, str]]:
+    """Every case's label, plant fields and initial state (in the case's plant's region)."""
+    plants, problems = case_plants(experiment)
+    for i, plant in enumerate(plants):
+        msg = None if plant is None else plant.validate_initial_state(
+            experiment.initial_state.x1, experiment.initial_state.x2)
         if msg:
             problems.append((("cases", i, "plant"), msg))
     return problems

@@ -28,6 +28,7 @@ from ffntsm_cli.config.checks import (
     label_problems,
 )
 from ffntsm_cli.config.field_errors import FieldErrors, error_items
+from ffntsm_cli.config.joint_cases import case_problems
 from ffntsm_cli.config.joint_realism import (
     SECTIONS,
     JointActuatorConfig,
@@ -36,6 +37,7 @@ from ffntsm_cli.config.joint_realism import (
 )
 from ffntsm_cli.config.joint_uncertainty import joint_uncertainty_problems
 from ffntsm_cli.config.models import (
+    Case,
     ControlConfig,
     EvidenceConfig,
     MetricsConfig,
@@ -52,11 +54,9 @@ from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
 #: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("cases", "paper")
-#: What each of them would be, or what does it instead, on n joints.
-_INSTEAD = {"cases": "; a sweep over plant fields runs the same plants: sweep: {over: "
-                     "{plant.m2: [1.0, 1.5]}} with ffntsm sweep",
-            "paper": "; the paper's Simulations 1 and 2 are one-joint experiments"}
+UNSUPPORTED = ("paper",)
+#: What does it instead, on n joints.
+_INSTEAD = {"paper": "; the paper's Simulations 1 and 2 are one-joint experiments"}
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -379,6 +379,7 @@ def joint_experiment_model():
         disturbance_enters: Literal["acceleration", "input"] | None = None
         initial_state: JointInitialState
         controllers: list[dict[str, Any]] = Field(min_length=1, max_length=64)
+        cases: list[Case] | None = Field(default=None, min_length=1, max_length=64)
         simulation: SimulationConfig = Field(default_factory=SimulationConfig)
         control: ControlConfig | None = None
         actuator: JointActuatorConfig | None = None
@@ -393,8 +394,8 @@ def joint_experiment_model():
         @model_serializer(mode="wrap")
         def _without_absent_sections(self, handler):
             data = handler(self)
-            for name in ("disturbance_enters", "evidence", "sweep", "uncertainty", "ablation",
-                         *SECTIONS):  # absent
+            for name in ("disturbance_enters", "cases", "evidence", "sweep", "uncertainty",
+                         "ablation", *SECTIONS):  # absent
                 if getattr(self, name) is None:
                     data.pop(name, None)
             return data
@@ -417,6 +418,7 @@ def joint_experiment_model():
             problems += _control_problems(self)  # control, actuator, sensor: as n = 1
             problems += bandwidth_problems(self)  # sensor.bandwidth below Nyquist, as n = 1
             problems += self._state_region()
+            problems += case_problems(self)  # cases: docs/multi_joint.md
             problems += joint_uncertainty_problems(self)
             problems += ablation_problems({n: getattr(self, n) for n in type(self).model_fields})
             if problems:
