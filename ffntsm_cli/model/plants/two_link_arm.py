@@ -202,22 +202,28 @@ def arm_input_gain(q, q1, q2):
 
 
 @jitable
-def arm_drift(q, q1, q2, dq1, dq2):
-    """``F(q, q') = -M^-1 (C(q, q') q' + g(q))`` (rad/s^2): ``(f1, f2)``."""
+def _drift_with(q, q1, q2, dq1, dq2, b11, b12, b22):
+    """``F = -B (C q' + g)`` with ``B = M^-1 = (b11, b12, b22)`` given."""
     c11, c12, c21, c22 = arm_coriolis(q, q1, q2, dq1, dq2)
     g1, g2 = arm_gravity(q, q1, q2)
     w1 = c11 * dq1 + c12 * dq2 + g1
     w2 = c21 * dq1 + c22 * dq2 + g2
-    b11, b12, b22 = arm_input_gain(q, q1, q2)
     return -(b11 * w1 + b12 * w2), -(b12 * w1 + b22 * w2)
+
+
+@jitable
+def arm_drift(q, q1, q2, dq1, dq2):
+    """``F(q, q') = -M^-1 (C(q, q') q' + g(q))`` (rad/s^2): ``(f1, f2)``."""
+    b11, b12, b22 = arm_input_gain(q, q1, q2)
+    return _drift_with(q, q1, q2, dq1, dq2, b11, b12, b22)
 
 
 @jitable
 def arm_terms(q, t, q1, q2, dq1, dq2):
     """The engine form ``q'' = F + B u + d``: ``(f1, f2, b11, b12, b21, b22)`` (``B``
-    row-major; ``t`` unused)."""
-    f1, f2 = arm_drift(q, q1, q2, dq1, dq2)
+    row-major; ``t`` unused); ``M^-1`` computed once for both."""
     b11, b12, b22 = arm_input_gain(q, q1, q2)
+    f1, f2 = _drift_with(q, q1, q2, dq1, dq2, b11, b12, b22)
     return f1, f2, b11, b12, b12, b22
 
 
