@@ -346,6 +346,16 @@ def test_cases_run_every_controller_on_every_case_plant(tmp_path, monkeypatch):
     assert rows["light.li"]["iae"] != rows["heavy.li"]["iae"]
     again, _ = load_experiment(tmp_path / "run" / "config.resolved.yaml")
     assert [c.label for c in again.cases] == ["light", "heavy"]
+    from ffntsm_cli.app.config_bounds import config_bounds
+
+    bounds = config_bounds(cfg, [], tmp_path / "run")  # ffntsm bound: a bound per run
+    whole = {e["label"]: e for e in bounds["controllers"] if e["joint"] is None}
+    assert list(whole) == [f"{k} all" for k in rows]
+    for label, row in rows.items():
+        seen = whole[f"{label} all"]["measured_convergence_time"]
+        assert seen == (float(row["convergence_time"]) if row["convergence_time"] != "nan"
+                        else None)
+        assert whole[f"{label} all"]["case"] == label.split(".")[0]
 
 
 @pytest.mark.parametrize("change, where", [

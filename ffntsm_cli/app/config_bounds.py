@@ -11,9 +11,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ffntsm_cli.app.cases import build
+from ffntsm_cli.app.cases import build, run_label
 from ffntsm_cli.app.runner import run_dir_for
 from ffntsm_cli.config import load_experiment
+from ffntsm_cli.config.joint_cases import case_experiments
 from ffntsm_cli.config.joint_models import is_joint_experiment
 from ffntsm_cli.report.tables import read_csv
 
@@ -88,8 +89,8 @@ def config_bounds(config: Path, overrides: list[str], run_dir: Path | None) -> d
             "controllers": entries}
 
 
-def _entry(label, joint, ctrl_type, bound, measured, error=None) -> dict[str, Any]:
-    entry = {"label": label, "case": None, "joint": joint, "controller": ctrl_type,
+def _entry(label, joint, ctrl_type, bound, measured, error=None, case=None) -> dict[str, Any]:
+    entry = {"label": label, "case": case, "joint": joint, "controller": ctrl_type,
              "of": "controller", "formula": None, "equation": None, "t_max": None,
              "parts": None, "parameters": None, "exact_settling_time": None, "error": error,
              "measured_convergence_time": measured}
@@ -112,7 +113,10 @@ def joint_config_bounds(experiment, config, rd: Path) -> dict[str, Any]:
     measured = {c: _measured(rd / "metrics.csv", c) for c in columns}
     found = measured["convergence_time"] is not None
     entries = []
-    for vlaw, spec in zip(built.laws, experiment.controllers, strict=True):
+    runs = [(case, vlaw, spec, vlaw.label if case is None else run_label(case, vlaw.label))
+            for case, _ in case_experiments(experiment)  # a bound per run, as the runner's
+            for vlaw, spec in zip(built.laws, experiment.controllers, strict=True)]
+    for case, vlaw, spec, label in runs:
         per = []
         for joint, ctrl in zip(built.joints, vlaw.controllers, strict=True):
             try:
@@ -120,12 +124,12 @@ def joint_config_bounds(experiment, config, rd: Path) -> dict[str, Any]:
             except ValueError as exc:
                 bound, error = None, str(exc)
             seen = measured[f"convergence_time_{joint}"] if found else None
-            per.append(_entry(f"{vlaw.label} {joint}", joint, spec["type"], bound,
-                              None if seen is None else seen.get(vlaw.label), error))
+            per.append(_entry(f"{label} {joint}", joint, spec["type"], bound,
+                              None if seen is None else seen.get(label), error, case))
         times = [e["t_max"] for e in per]
-        whole = _entry(f"{vlaw.label} all", None, spec["type"], None,
-                       measured["convergence_time"].get(vlaw.label) if found else None,
-                       None if None not in times else "no bound for every joint")
+        whole = _entry(f"{label} all", None, spec["type"], None,
+                       measured["convergence_time"].get(label) if found else None,
+                       None if None not in times else "no bound for every joint", case)
         if None not in times:
             top = per[times.index(max(times))]
             whole.update(formula=f"{top['formula']} (overall, the largest over the joints)",
