@@ -85,7 +85,9 @@ def test_settling_is_the_first_sample_with_every_joint_in_the_band():
 @pytest.fixture(scope="module")
 def evidence_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("armev")
-    doc = {**ARM, "reference": ["0", "0"], "disturbance": ["0.3*sin(2*t)", "0.3*cos(2*t)"],
+    # ARM's own disturbance (|d_i| <= 0.7 + 0.1 |q1'|): the kernels of tests/test_joint_runs.py,
+    # not two more compiled for this module alone (issue 15)
+    doc = {**ARM, "reference": ["0", "0"],
            "evidence": {"n": 6, "r_min": 0.05, "r_max": 1.5, "seed": 1, "threshold": 0.02,
                         "threshold2": 0.05, "t_max": 3.0}}
     cfg = d / "arm.yaml"
