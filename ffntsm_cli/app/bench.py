@@ -57,7 +57,7 @@ from ffntsm_cli.app.bench_joints import joints_part
 from ffntsm_cli.app.bench_process import find_config, process_part
 from ffntsm_cli.app.bench_realistic import realistic_part
 from ffntsm_cli.app.bench_study import study_part
-from ffntsm_cli.app.bench_table import Row, engine_targets, information, target
+from ffntsm_cli.app.bench_table import Row, engine_targets, information, target, traced_peak
 from ffntsm_cli.app.bench_table import best as _best
 from ffntsm_cli.app.bench_table import cpu_seconds as _cpu
 from ffntsm_cli.app.bench_user_loops import python_loop, user_closed_loop
@@ -250,10 +250,8 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     log(f"kernel: {compile_note} in {first:.2f} s (numba import included)")
 
     # -- ffntsm single trajectory -----------------------------------------------------------
-    tracemalloc.start()
     t_single, tr = _best(lambda: sim(X0, engine="kernel"), z.repeat)
-    memory["single (record)"] = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    memory["single (record)"] = traced_peak(lambda: sim(X0, engine="kernel"))
     u = tr.column("u")
     rows.append(Row("ffntsm single (kernel, record)", z.horizon, t_single, t_single * scale,
                     (float(tr.x1[-1, 0]), float(tr.x2[-1, 0])), _tv(u),
@@ -286,13 +284,12 @@ def run_bench(sizes: Sizes | None = None, *, control: bool = True, scipy: bool =
     # -- batch -----------------------------------------------------------------------------
     rng = np.random.default_rng(0)
     xb = np.column_stack([rng.uniform(-1.2, 1.2, z.batch), rng.uniform(-1.0, 1.0, z.batch)])
-    tracemalloc.start()
     cpu0 = _cpu()
     t_batch, sb = _best(lambda: sim(xb, t_final=z.batch_horizon, record=False, engine="kernel"),
                         z.repeat)
     cpu = (_cpu() - cpu0) / max(1, z.repeat)
-    memory["batch (no record)"] = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    memory["batch (no record)"] = traced_peak(
+        lambda: sim(xb, t_final=z.batch_horizon, record=False, engine="kernel"))
     nb, rb = _grid(ref, z.dt, z.batch_horizon)
     rate = z.batch * nb / t_batch
     cpu_ns = cpu / (z.batch * nb) * 1e9

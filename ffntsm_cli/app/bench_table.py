@@ -122,6 +122,20 @@ def best(fn, repeat: int):
     return least, out
 
 
+def traced_peak(fn) -> int:
+    """The peak of the memory Python allocates while ``fn()`` runs (tracemalloc), bytes: a
+    run of its own, since tracing every allocation slows what it traces (the timed runs and
+    the bare loops they are compared with run without it)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
 def cpu_seconds() -> float:
     """CPU seconds of this process (all threads)."""
     r = resource.getrusage(resource.RUSAGE_SELF)
