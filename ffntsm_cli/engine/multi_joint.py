@@ -198,7 +198,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
         Initial states ``(q_1..q_n, q'_1..q'_n)``.
     options : SimulationOptions
         ``dt``, ``t_final``, ``method`` (``rk4`` or ``euler``) and ``control_update``
-        (``sampled`` or ``continuous``); a record at every step.
+        (``sampled`` or ``continuous``); the record at every ``record_every``-th step.
     disturbance : callable, optional
         ``d(t, q, q') -> (N, n)`` array, an acceleration on each joint; default none.
     model : JointPlant, optional
