@@ -18,7 +18,7 @@ from ffntsm_cli.engine.joint_kernels import simulate_joints_compiled
 from ffntsm_cli.engine.multi_joint import _rate, simulate_joints
 from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.model.controllers.vector import joint_controllers
-from ffntsm_cli.model.joint_signals import InputDisturbance, JointDisturbance, entering
+from ffntsm_cli.model.joint_signals import JointDisturbance
 from ffntsm_cli.model.plants.base import PlantParams
 from ffntsm_cli.model.plants.two_link_arm import TwoLinkArm, TwoLinkArmParams
 from ffntsm_cli.model.signals import Reference
@@ -39,7 +39,7 @@ def test_an_input_disturbance_is_a_generalised_force_on_the_arm(name):
     plant = TwoLinkArm(PARAMS[name])
     mass, rest, _ = truth(PARAMS[name])
     d_in = JointDisturbance(ARM_DIST, plant.joints)
-    dist = InputDisturbance(d_in, plant)
+    dist = JointDisturbance(ARM_DIST, plant.joints, "input")
     rng = np.random.default_rng(5)
     q, dq = _states(rng)
     u = rng.uniform(-20, 20, q.shape)
@@ -56,13 +56,17 @@ def test_an_input_disturbance_is_a_generalised_force_on_the_arm(name):
         assert np.max(np.abs(ddq_acc - ddq)) > 1e-3
 
 
-def test_acceleration_is_the_default_and_input_wraps_the_true_plant():
+def test_acceleration_is_the_default_and_input_keeps_the_expressions():
+    """``enters`` says only where ``d`` acts: the values and the printed texts (the kernel's)
+    are the same; another word is refused."""
     plant = TwoLinkArm(TwoLinkArmParams())
-    d = JointDisturbance(ARM_DIST, plant.joints)
-    assert entering(d, plant, None) is d and entering(d, plant, "acceleration") is d
-    wrapped = entering(d, plant, "input")
-    assert isinstance(wrapped, InputDisturbance) and wrapped.plant is plant
-    assert wrapped.enters == "input" and wrapped.kernel_sources() == d.kernel_sources()
+    d, i = (JointDisturbance(ARM_DIST, plant.joints, *e) for e in ((), ("input",)))
+    assert (d.enters, i.enters) == ("acceleration", "input")
+    assert i.kernel_sources() == d.kernel_sources() is not None
+    q, dq = _states(np.random.default_rng(2))
+    assert np.array_equal(i(0.3, q, dq), d(0.3, q, dq))
+    with pytest.raises(ValueError, match="enters must be one of acceleration, input"):
+        JointDisturbance(ARM_DIST, plant.joints, "torque")
 
 
 def test_with_a_diagonal_gain_an_input_disturbance_is_b_times_d():
@@ -78,7 +82,7 @@ def test_with_a_diagonal_gain_an_input_disturbance_is_b_times_d():
     x0 = [[0.6, -0.2, 0.1, 0.4]]
     o = SimulationOptions(dt=1e-3, t_final=1.0, engine="numpy")
     a = simulate_joints(plant, vlaw, refs, x0, o,
-                        InputDisturbance(JointDisturbance(texts, plant.joints), plant))
+                        JointDisturbance(texts, plant.joints, "input"))
     h = simulate_joints(plant, vlaw, refs, x0, o, by_hand)
     assert a.q[:, 0, 0].min() > 0.3  # B stayed regular
     span = np.ptp(h.q)
@@ -94,7 +98,7 @@ def test_the_compiled_engine_takes_an_input_disturbance_as_the_numpy_engine():
     vlaw = joint_controllers({"type": "proposed", "label": "p", "alpha1": [1.0, 2.0], "k": 2.0},
                              plant.joints)
     refs = [Reference("sin(0.5*pi*t)"), Reference("0.5*cos(0.5*pi*t)")]
-    dist = InputDisturbance(JointDisturbance(ARM_DIST, plant.joints), plant)
+    dist = JointDisturbance(ARM_DIST, plant.joints, "input")
     x0 = np.array([[1.0, -0.5, 0.5, 0.0], [0.2, 0.3, -0.1, 0.4]])
     o = SimulationOptions(dt=1e-3, t_final=2.0, engine="kernel")
     a = simulate_joints_compiled(plant, vlaw, refs, x0, o, dist)
@@ -103,5 +107,5 @@ def test_the_compiled_engine_takes_an_input_disturbance_as_the_numpy_engine():
     for f in ("q", "dq", "e1", "s", "u"):
         x, y = getattr(a, f), getattr(b, f)
         assert np.max(np.abs(x - y)) <= 1e-9 * np.ptp(y), f
-    plain = simulate_joints(plant, vlaw, refs, x0, o, dist.disturbance)
+    plain = simulate_joints(plant, vlaw, refs, x0, o, JointDisturbance(ARM_DIST, plant.joints))
     assert np.max(np.abs(plain.u - b.u)) > 1e-2  # the input disturbance made a difference

@@ -48,7 +48,6 @@ from ffntsm_cli.config.uncertainty import draw_samples
 from ffntsm_cli.config.uncertainty_paths import SENSOR_SEED
 from ffntsm_cli.model import registry
 from ffntsm_cli.model.joint_metrics import error_norm
-from ffntsm_cli.model.joint_signals import entering
 
 #: Trajectories per batch (bounded memory: the record of a chunk is about
 #: ``CHUNK x steps x n x 9`` floats).
@@ -62,14 +61,6 @@ def stacked_plant(plants):
     out = copy.copy(plants[0])
     out._kernel_params = np.stack([p.parameter_vector() for p in plants], axis=1)
     return out
-
-
-def acting_on(disturbance, plant):
-    """``disturbance`` as it acts on ``plant`` (a stacked one): an input disturbance goes
-    through that plant's ``B`` (each sample's own), an acceleration one is itself."""
-    if getattr(disturbance, "enters", "acceleration") == "input":
-        return entering(disturbance.disturbance, plant, "input")
-    return disturbance
 
 
 def _plant_of(experiment, fields: dict):
@@ -164,10 +155,9 @@ def _batch(experiment, built, vlaw, plants, x0, samples, options, kwargs):
     stride = env.grid_stride(options.steps // options.record_every)
     m = experiment.metrics
     faults: dict = {}
-    plant = stacked_plant(plants)
-    tr = simulate_joints_realistic(plant, vlaw, built.references, x0, options,
-                                   acting_on(built.disturbance, plant), trajectories=samples,
-                                   faults=faults, **kwargs)
+    tr = simulate_joints_realistic(stacked_plant(plants), vlaw, built.references, x0, options,
+                                   built.disturbance, trajectories=samples, faults=faults,
+                                   **kwargs)
     K, N, n = tr.e1.shape
     with np.errstate(all="ignore"):
         norm = error_norm(tr.e1.reshape(K * N, n), m.norm).reshape(K, N)[::stride].T.copy()

@@ -31,7 +31,7 @@ from ffntsm_cli.model import registry
 from ffntsm_cli.model.controllers.vector import joint_controllers
 from ffntsm_cli.model.errors import SimulationError
 from ffntsm_cli.model.joint_metrics import joint_metric_columns, joint_metrics
-from ffntsm_cli.model.joint_signals import InputDisturbance, JointDisturbance, entering
+from ffntsm_cli.model.joint_signals import JointDisturbance
 from ffntsm_cli.model.metrics import METRIC_COLUMNS
 from ffntsm_cli.model.signals import Reference
 from ffntsm_cli.report.joint_report import write_joint_report
@@ -64,7 +64,7 @@ class JointBuilt:
     plant: object
     joints: tuple
     references: list
-    disturbance: JointDisturbance | InputDisturbance
+    disturbance: JointDisturbance
     laws: list
 
 
@@ -73,8 +73,8 @@ def build_joint(experiment) -> JointBuilt:
     plant = registry.create(registry.PLANTS, experiment.plant)
     joints = tuple(plant.joints)
     laws = [joint_controllers(entry, joints) for entry in experiment.controllers]
-    disturbance = entering(JointDisturbance(experiment.disturbance, joints), plant,
-                           experiment.disturbance_enters)
+    disturbance = JointDisturbance(experiment.disturbance, joints,
+                                   experiment.disturbance_enters or "acceleration")
     return JointBuilt(plant, joints, [Reference(r) for r in experiment.reference],
                       disturbance, laws)
 
@@ -164,20 +164,19 @@ def execute_joint(experiment, progress=None):
         JointTrajectory`; label -> error; label -> seconds; one metrics row per controller.
     """
     x0 = np.array([*experiment.initial_state.x1, *experiment.initial_state.x2], dtype=float)
-    realistic, options, kwargs = run_setup(experiment)
     trajs, failures, timings, rows = {}, {}, {}, []
-    adaptive = options.method == "adaptive"
-    runs = []  # (the case's experiment, its plugins, the law, the run's label): cases x laws
+    runs = []  # (the case's experiment, plugins and run setup, the law, the run's label)
     for case, exp in case_experiments(experiment):
-        built = build_joint(exp)
-        runs += [(exp, built, vlaw, vlaw.label if case is None else
+        built, setup = build_joint(exp), run_setup(exp)  # the case's plant in both
+        runs += [(exp, built, setup, vlaw, vlaw.label if case is None else
                   run_label(case, vlaw.label)) for vlaw in built.laws]
+    realistic, options, _ = runs[0][2]  # the sections, the same in every case
+    adaptive = options.method == "adaptive"
     needs = [] if realistic or adaptive else [  # numpy loops for those: no kernel
         kernel_need(b.plant, vlaw, b.references, x0, options, b.disturbance)
-        for _, b, vlaw, _ in runs]
+        for _, b, _, vlaw, _ in runs]
     with compile_ahead.ahead(needs):  # the missing kernels compiled in child processes
-        for exp, built, law, label in runs:
-            _, options, kwargs = run_setup(exp)  # the case's plant (and model) in kwargs
+        for exp, built, (_, options, kwargs), law, label in runs:
             vlaw = law if label == law.label else dataclasses.replace(law, label=label)
             start = time.perf_counter()
             if progress:

@@ -53,10 +53,8 @@ from ffntsm_cli.model.joint_signals import check_joint_disturbance
 from ffntsm_cli.model.params import Number, Strict, positive
 from ffntsm_cli.model.signals import reference_texts
 
-#: Top-level sections of a one-joint file that an n-joint file may not have yet.
-UNSUPPORTED = ("paper",)
-#: What does it instead, on n joints.
-_INSTEAD = {"paper": "; the paper's Simulations 1 and 2 are one-joint experiments"}
+#: Top-level sections of a one-joint file that an n-joint file may not have, and why.
+UNSUPPORTED = {"paper": "the paper's Simulations 1 and 2 are one-joint experiments"}
 #: Controller fields that are never per joint: the entry's identity and the settings that
 #: choose the law (one law per controller).
 SCALAR_FIELDS = ("type", "label", "source", "note", "switching", "derivative_term",
@@ -283,9 +281,8 @@ def _prepare(data: dict) -> dict:
     cls = joint_plant_class(data["plant"]["type"])
     joints, plant = tuple(cls.joints), data["plant"]["type"]
     problems = [((key,), f"not supported for plants of n > 1 joints yet ({plant} has "
-                         f"{len(joints)}: {_joined(joints)}){_INSTEAD[key]}")
-                for key in UNSUPPORTED
-                if key in data]
+                         f"{len(joints)}: {_joined(joints)}); {why}")
+                for key, why in UNSUPPORTED.items() if key in data]
     problems += realism_problems(data, joints, plant, per_joint)  # model, actuator, sensor
     problems += _signal_problems(data, "reference", joints, plant, reference_texts)
     problems += _signal_problems(data, "disturbance", joints, plant,

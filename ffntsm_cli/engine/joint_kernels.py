@@ -115,7 +115,7 @@ def _plant_source(n: int, joints, dist, nz: int = 0, enters: str = "acceleration
     ``summary_start_all`` and ``summary_update_all`` for ``n`` joints, written out joint by
     joint (module docstring of :mod:`ffntsm_cli.engine.joint_loop`); ``dist``: the printed
     texts, or None (zero); ``nz``: the law's controller states per joint (0: stateless);
-    ``enters``: ``input`` makes ``dist_into`` write ``B d`` (as ``InputDisturbance``)."""
+    ``enters``: ``input`` makes ``dist_into`` write ``B d`` (as ``disturbance_at``)."""
     qs = ", ".join([f"q[{j}]" for j in range(n)] + [f"dq[{j}]" for j in range(n)])
     lines = ['@njit(error_model="numpy")', "def terms_into(p, t, q, dq, F, B):",
              f"    o = terms(p, t, {qs})"]

@@ -54,7 +54,7 @@ from ffntsm_cli.engine.options import SimulationOptions
 from ffntsm_cli.engine.realistic import UNIFORM, command, delay_line, draw
 from ffntsm_cli.engine.steps import GAIN_VANISHED
 from ffntsm_cli.model.actuator import actuator_start, actuator_vector
-from ffntsm_cli.model.controllers.vector import VectorLaw, vector_control
+from ffntsm_cli.model.controllers.vector import VectorLaw, control_with_states
 from ffntsm_cli.model.errors import FfntsmError
 from ffntsm_cli.model.noise import lowpass_coefficient, lowpass_update, quantize
 
@@ -271,20 +271,14 @@ def simulate_joints_realistic(plant, vlaw: VectorLaw, references, x0,
                 F, B = plant.drift_gain(y1, y2)
                 Fl, Bl = (F, B) if model is None and sensor is None else \
                     nominal.drift_gain(ym1, ym2)
-                args = (vlaw, t, ym1, ym2, r[:, k], dr[:, k], ddr[:, k], Fl, Bl)
-                if nzd:  # the update of the previous sample takes effect; T = h
-                    zd, zc = zn, z if nz else np.zeros((N, n, 0))
-                    u, s, pivot, det, dz, zn = vector_control(*args, zc, zd, h)
-                    dz = dz if nz else None
-                elif nz:
-                    u, s, pivot, det, dz = vector_control(*args, z)
-                else:
-                    u, s, pivot, det = vector_control(*args)
+                zd = zn  # the update of the previous sample takes effect; T = h
+                u, s, pivot, det, dz, zn = control_with_states(
+                    vlaw, t, ym1, ym2, r[:, k], dr[:, k], ddr[:, k], Fl, Bl, z, zd, h)
                 singular_check(Bl, pivot, det, partial(fail_at, t, y1, y2), model is not None)
                 next_ctl += period
                 ua, astate = command(line, m, delay, u, astate, h, act)
                 m += 1
-            g1, g2 = y2, _accel(F, B, ua, dist(t, y1, y2))
+            g1, g2 = y2, _accel(F, B, ua, dist, t, y1, y2)
             check(t, y1, g1, ua)
             rec["q"][k], rec["dq"][k] = y1, g1
             rec["e1"][k], rec["e2"][k] = y1 - r[:, k], g1 - dr[:, k]

@@ -54,7 +54,7 @@ from ffntsm_cli.engine.steps import (
     fault_reason,
     scheme_code,
 )
-from ffntsm_cli.model.controllers.vector import VectorLaw, vector_control
+from ffntsm_cli.model.controllers.vector import VectorLaw, control_with_states
 from ffntsm_cli.model.errors import FfntsmError, SimulationError
 
 
@@ -135,19 +135,32 @@ def _references(references, n_steps, dt, offset=0.0):
     return tuple(np.array([g[c] for g in grids]) for c in range(3))
 
 
-def _accel(F, B, u, d):
-    """``F + B u + d`` with ``(B u)_i = B_i1 u_1 + B_i2 u_2 + ...`` (joint order)."""
-    n = u.shape[1]
-    bu = B[:, :, 0] * u[:, :1]
-    for j in range(1, n):
-        bu = bu + B[:, :, j] * u[:, j:j + 1]
-    return F + bu + d
+def _times(B, x):
+    """``B x`` on a batch: ``(B x)_i = B_i1 x_1 + B_i2 x_2 + ...`` (joint order)."""
+    out = B[:, :, 0] * x[:, :1]
+    for j in range(1, x.shape[1]):
+        out = out + B[:, :, j] * x[:, j:j + 1]
+    return out
+
+
+def disturbance_at(dist, B, t, q, dq):
+    """The acceleration the disturbance ``dist`` gives at ``(t, q, q')``: ``d``, or ``B d``
+    with ``B`` the plant's there when ``d`` enters with the input (``dist.enters``,
+    :class:`~ffntsm_cli.model.joint_signals.JointDisturbance`), as the compiled engine's
+    ``dist_into`` writes it."""
+    d = dist(t, q, dq)
+    return _times(B, d) if getattr(dist, "enters", "acceleration") == "input" else d
+
+
+def _accel(F, B, u, dist, t, q, dq):
+    """``q'' = F + B u + d`` at ``(t, q, q')`` (``d`` of :func:`disturbance_at`)."""
+    return F + _times(B, u) + disturbance_at(dist, B, t, q, dq)
 
 
 def _rate(plant, dist, t, q, dq, u):
     """``(q', q'')`` at ``(t, q, q')`` with ``u`` held."""
     F, B = plant.drift_gain(q, dq)
-    return dq, _accel(F, B, u, dist(t, q, dq))
+    return dq, _accel(F, B, u, dist, t, q, dq)
 
 
 def _zero(t, q, dq):
@@ -246,7 +259,7 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
             rk, drk, ddrk = r[:, k], dr[:, k], ddr[:, k]
             zd = zn  # the update of the previous sample takes effect
             F, B, u, s, dz, zn = control(t, y1, y2, rk, drk, ddrk, z, zd)
-            g1, g2 = y2, _accel(F, B, u, dist(t, y1, y2))
+            g1, g2 = y2, _accel(F, B, u, dist, t, y1, y2)
             check(t, y1, g1, u)
             rec["q"][k], rec["dq"][k] = y1, g1
             rec["e1"][k], rec["e2"][k] = y1 - rk, g1 - drk
@@ -268,16 +281,16 @@ def simulate_joints(plant, vlaw: VectorLaw, references, x0, options: SimulationO
                 s1, s2 = y1 + h * g1, y2 + h * g2
                 zs = z + h * dz if nz else None
                 F, B, ub, _, dzb, _ = control(th, s1, s2, *half, zs, zd)
-                b1, b2 = s2, _accel(F, B, ub, dist(th, s1, s2))
+                b1, b2 = s2, _accel(F, B, ub, dist, th, s1, s2)
                 s1, s2 = y1 + h * b1, y2 + h * b2
                 zs = z + h * dzb if nz else None
                 F, B, uc, _, dzc, _ = control(th, s1, s2, *half, zs, zd)
-                c1, c2 = s2, _accel(F, B, uc, dist(th, s1, s2))
+                c1, c2 = s2, _accel(F, B, uc, dist, th, s1, s2)
                 s1, s2 = y1 + dt * c1, y2 + dt * c2
                 zs = z + dt * dzc if nz else None
                 F, B, ud, _, dzd, _ = control(t + dt, s1, s2, r[:, k + 1], dr[:, k + 1],
                                               ddr[:, k + 1], zs, zd)
-                d1, d2 = s2, _accel(F, B, ud, dist(t + dt, s1, s2))
+                d1, d2 = s2, _accel(F, B, ud, dist, t + dt, s1, s2)
                 y1, y2 = (y1 + dt / 6 * (g1 + 2 * b1 + 2 * c1 + d1),
                           y2 + dt / 6 * (g2 + 2 * b2 + 2 * c2 + d2))
                 if nz:
@@ -296,21 +309,11 @@ def law_at(plant, vlaw: VectorLaw, model, fail, N: int, ts: float):
     continuous states' derivatives (None without), ``zn`` the discrete states of the next
     sample (None without; ``ts`` the control period); a singular ``B`` the law knows is a
     fault (``fail``)."""
-    nz, nzd = vlaw.nz, vlaw.nzd
-
     def control(t, a, b, rk, drk, ddrk, zs, zds):
         F, B = plant.drift_gain(a, b)
         Fl, Bl = (F, B) if model is None else model.drift_gain(a, b)
-        dz = zn = None
-        if nzd:
-            zc = zs if nz else np.zeros((a.shape[0], a.shape[1], 0))
-            u, s, pivot, det, dz, zn = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl,
-                                                      zc, zds, ts)
-            dz = dz if nz else None
-        elif nz:
-            u, s, pivot, det, dz = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl, zs)
-        else:
-            u, s, pivot, det = vector_control(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl)
+        u, s, pivot, det, dz, zn = control_with_states(vlaw, t, a, b, rk, drk, ddrk, Fl, Bl,
+                                                       zs, zds, ts)
         singular_check(Bl, pivot, det, lambda mask, why: fail(
             np.full(N, GAIN_VANISHED), t, a, b, mask, why), model is not None)
         return F, B, u, s, dz, zn

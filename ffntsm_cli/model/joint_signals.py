@@ -3,13 +3,12 @@
 Each joint's disturbance ``d_i(t, q, q')`` is an expression (:mod:`ffntsm_cli.model.expressions`)
 in ``t``, the joint positions by name and the joint rates by name with a ``d`` before it
 (``t, q1, q2, dq1, dq2`` on the two-link arm, :func:`disturbance_variables`), an acceleration
-on joint ``i`` (``q'' = F + B u + d``). :class:`JointDisturbance` evaluates them on a batch for
+on joint ``i`` (``q'' = F + B u + d``), or, with ``enters="input"``, a disturbance in the
+input's units (``q'' = F + B (u + d)``: the joint torques of ``M q'' + C q' + g = u + d``).
+:class:`JointDisturbance` evaluates them on a batch for
 :func:`ffntsm_cli.engine.multi_joint.simulate_joints` and gives their printed texts to the
 compiled engine (:mod:`ffntsm_cli.engine.joint_kernels`), which writes them into its module as
 the one-joint kernels do (:meth:`ffntsm_cli.model.signals.Disturbance.kernel_source`).
-:class:`InputDisturbance` makes the same expressions an input disturbance,
-``q'' = F + B (u + d)`` (``disturbance_enters: input``): ``d`` in the input's units, the
-joint torques of ``M q'' + C q' + g = u + d``.
 """
 
 from __future__ import annotations
@@ -64,19 +63,28 @@ class JointDisturbance:
         :func:`disturbance_variables`.
     joints : tuple of str
         The plant's joint names.
+    enters : {"acceleration", "input"}
+        Where ``d`` acts (:data:`ENTERS`, ``disturbance_enters``): an acceleration on each
+        joint, or with the input, in its units; the engines then take ``B d`` with the ``B``
+        of the point they integrate (:func:`ffntsm_cli.engine.multi_joint.disturbance_at`;
+        the compiled engine's ``dist_into``).
 
     Raises
     ------
     ExpressionError
         An expression that is refused, or a number of expressions other than the joints'.
+    ValueError
+        ``enters`` not in :data:`ENTERS`.
     """
 
-    def __init__(self, sources, joints):
+    def __init__(self, sources, joints, enters: str = "acceleration"):
         joints, sources = tuple(joints), tuple(sources)
         if len(sources) != len(joints):
             raise ExpressionError(f"disturbance: {len(sources)} expressions for the "
                                   f"{len(joints)} joints {', '.join(joints)}: give one per joint")
-        self.joints, self.sources = joints, sources
+        if enters not in ENTERS:
+            raise ValueError(f"enters must be one of {', '.join(ENTERS)}, got {enters!r}")
+        self.joints, self.sources, self.enters = joints, sources, enters
         self.variables = disturbance_variables(joints)
         self.expressions = tuple(Expression.parse(s, self.variables) for s in sources)
         texts = [derivative_texts(ex, "t", (0,)) for ex in self.expressions]
@@ -104,43 +112,3 @@ class JointDisturbance:
 #: Where a disturbance acts: ``acceleration`` (``q'' = F + B u + d``) or ``input``
 #: (``q'' = F + B (u + d)``).
 ENTERS = ("acceleration", "input")
-
-
-class InputDisturbance:
-    """A disturbance that enters with the input, ``q'' = F + B (u + d)``: the acceleration
-    ``(B d)_i = B_i1 d_1 + B_i2 d_2 + ...`` (summed in joint order, as the compiled
-    engine's ``dist_into`` does) with ``B = B(q)`` of the true plant.
-
-    Parameters
-    ----------
-    disturbance : JointDisturbance
-        ``d(t, q, q')`` in the input's units (N m on the arm).
-    plant : JointPlant
-        The plant whose ``B(q)`` carries it (the true plant, not the controller's model).
-    """
-
-    enters = "input"
-
-    def __init__(self, disturbance: JointDisturbance, plant):
-        self.disturbance, self.plant = disturbance, plant
-        self.joints, self.sources = disturbance.joints, disturbance.sources
-
-    def __call__(self, t, q, dq):
-        """``B(q) d(t, q, q')`` on the batch ``q``, ``dq`` (N, n): an array (N, n)."""
-        q, dq = np.atleast_2d(q), np.atleast_2d(dq)
-        w = self.disturbance(t, q, dq)
-        _, B = self.plant.drift_gain(q, dq)
-        out = B[:, :, 0] * w[:, :1]
-        for j in range(1, w.shape[1]):
-            out = out + B[:, :, j] * w[:, j:j + 1]
-        return out
-
-    def kernel_sources(self) -> tuple[str, ...] | None:
-        """The printed expressions of ``d`` (the kernel multiplies by ``B`` itself)."""
-        return self.disturbance.kernel_sources()
-
-
-def entering(disturbance: JointDisturbance, plant, enters: str | None):
-    """``disturbance`` as it acts on ``plant``: itself for ``acceleration`` (or None), an
-    :class:`InputDisturbance` for ``input``."""
-    return InputDisturbance(disturbance, plant) if enters == "input" else disturbance

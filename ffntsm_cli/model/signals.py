@@ -30,7 +30,7 @@ __all__ = ["Reference", "Disturbance", "reference_texts", "check_disturbance",
            "printed_cache_path", "whitelist_version"]
 
 #: Why a one-joint file cannot say ``disturbance_enters: input`` (n joints:
-#: :class:`ffntsm_cli.model.joint_signals.InputDisturbance`).
+#: :class:`ffntsm_cli.model.joint_signals.JointDisturbance`'s ``enters``).
 ONE_JOINT_ENTERS = ("on a plant of one joint the disturbance is an acceleration (x2' = f + b u "
                     "+ d): 'acceleration' only ('input' is for plants of n > 1 joints); write "
                     "an input disturbance as b times it")

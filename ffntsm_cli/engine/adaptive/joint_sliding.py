@@ -24,6 +24,7 @@ import numpy as np
 
 from ffntsm_cli.engine.adaptive.schemes import _FD
 from ffntsm_cli.engine.adaptive.stepper import CHATTER, CHATTER_DECAY, _delta, _Field
+from ffntsm_cli.engine.multi_joint import disturbance_at
 from ffntsm_cli.model.controllers.vector import solve
 
 FREE, SLIDING, RESTING = 0, 1, 2
@@ -161,5 +162,6 @@ def sliding_input(loop, t, y, modes, u):
     q, dq = loop._split(y[:, cols])
     F, B = loop.plant.drift_gain(q, dq)
     u = np.array(u, dtype=float)
-    u[cols] = solve(B, out[loop.n:].T - F - loop.disturbance(t[cols], q, dq))[0]
+    u[cols] = solve(B, out[loop.n:].T - F
+                    - disturbance_at(loop.disturbance, B, t[cols], q, dq))[0]
     return u

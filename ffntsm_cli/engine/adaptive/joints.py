@@ -129,7 +129,7 @@ class JointClosedLoop:
         """Write ``(q', q'')`` into ``out`` (shape ``(2n, N)``); the law at every call."""
         q, dq, F, B, u, _ = self._control(t, y)
         out[: self.n] = dq.T
-        out[self.n:] = _accel(F, B, u, self.disturbance(t, q, dq)).T
+        out[self.n:] = _accel(F, B, u, self.disturbance, t, q, dq).T
 
     # -- the sliding motion, joint by joint (:mod:`ffntsm_cli.engine.adaptive.joint_sliding`) --
 

@@ -286,3 +286,17 @@ def vector_control(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None, zd=None,
     v, s, *more = joint_brackets(vlaw, t, q, dq, r, dr, ddr, F, z, zd, ts)
     u, pivot, det = solve(B, v)
     return (u, s, pivot, det, *more)
+
+
+def control_with_states(vlaw: VectorLaw, t, q, dq, r, dr, ddr, F, B, z=None, zd=None,
+                        ts=0.0):
+    """:func:`vector_control` for any law, stateless or not: ``(u, s, pivot, det, dz, zn)``,
+    ``dz`` None for a law without continuous states and ``zn`` None without discrete ones
+    (a law with discrete states only gets an empty ``z``, as the one-joint engine passes it)."""
+    if vlaw.nzd:
+        zc = z if vlaw.nz else np.zeros((*q.shape, 0))
+        u, s, pivot, det, dz, zn = vector_control(vlaw, t, q, dq, r, dr, ddr, F, B, zc, zd, ts)
+        return u, s, pivot, det, (dz if vlaw.nz else None), zn
+    if vlaw.nz:
+        return (*vector_control(vlaw, t, q, dq, r, dr, ddr, F, B, z), None)
+    return (*vector_control(vlaw, t, q, dq, r, dr, ddr, F, B), None, None)
